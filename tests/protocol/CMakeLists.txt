@@ -1,0 +1,1 @@
+# Protocol core tests: filled in below.
