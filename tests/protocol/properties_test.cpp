@@ -103,44 +103,51 @@ RC_GTEST_PROP(NodeProperties, SameInputsSameState, ()) {
   }
 }
 
-// A whole hardened team under a random schedule of deliveries, losses, duplicates, timer firings,
-// initiations and crashes. S1 must hold after every step; once faults stop, every lock is released
-// (L1) and every robot holds a role again (L2).
+// A whole hardened team under a random schedule of deliveries in any order, losses, duplicates,
+// timer firings at any moment, concurrent initiations and crashes. S1 must hold after every step;
+// once faults stop, every lock is released (L1) and every robot holds a role again (L2).
+// The schedule is drawn from one seed (rapidcheck's generators scale with its size parameter, which
+// would keep schedules short and nearly FIFO); the failing seed is what rapidcheck reports.
 RC_GTEST_PROP(TeamProperties, HardenedKeepsRolesExclusiveUnderEveryFault, ()) {
+  const auto seed = *rc::gen::arbitrary<std::uint64_t>();
+  SplitMix64 g(seed);
   TeamConfig cfg = four_robots(Variant::hardened);
-  cfg.robots = static_cast<std::uint8_t>(*rc::gen::inRange(2, 7));
+  cfg.robots = static_cast<std::uint8_t>(2 + g.below(5));
   cfg.roles = cfg.robots;
   cfg.initial = TeamConfig::identity_assignment(cfg.roles);
-  TestTeam team(cfg, *rc::gen::arbitrary<std::uint64_t>());
+  TestTeam team(cfg, seed);
+  // Swarm testing: every run draws its own fault weights (percent of steps).
+  const auto loss = g.below(12), dup = g.below(8), timers = 2 + g.below(10), initiations = 1 + g.below(6);
+  const auto crashes = g.below(3);
   std::vector<Assignment> proposals;
   for (int k = 0; k < 4; ++k) {
     // A random permutation of the roles 1..n-1 (role 0, the goalie, stays pinned to robot 0).
     Assignment p = TeamConfig::identity_assignment(cfg.roles);
-    for (std::size_t i = cfg.roles - 1; i > 1; --i)
-      std::swap(p[i], p[static_cast<std::size_t>(*rc::gen::inRange<std::size_t>(1, i + 1))]);
+    for (std::size_t i = cfg.roles - 1; i > 1; --i) std::swap(p[i], p[1 + g.below(i)]);
     proposals.push_back(p);
   }
-  const int steps = *rc::gen::inRange(1, 300);
-  for (int i = 0; i < steps; ++i) {
-    const int what = *rc::gen::inRange(0, 100);
-    const auto r = static_cast<RobotId>(*rc::gen::inRange<int>(0, cfg.robots));
+  const auto steps = 50 + g.below(600);
+  for (std::uint64_t i = 0; i < steps; ++i) {
+    const auto r = static_cast<RobotId>(g.below(cfg.robots));
     const std::size_t inflight = team.in_flight().size();
-    if (what < 50 && inflight > 0) {
-      team.deliver(static_cast<std::size_t>(*rc::gen::inRange<std::size_t>(0, inflight)));
-    } else if (what < 60 && inflight > 0) {
-      team.drop(static_cast<std::size_t>(*rc::gen::inRange<std::size_t>(0, inflight)));
-    } else if (what < 66 && inflight > 0) {
-      team.duplicate(static_cast<std::size_t>(*rc::gen::inRange<std::size_t>(0, inflight)));
-    } else if (what < 85) {
-      team.fire_timer(r);
-    } else if (what < 97) {
-      team.initiate(r, *rc::gen::elementOf(proposals));
+    auto roll = g.below(100 + loss + dup + timers + initiations + crashes);
+    if (inflight > 0 && roll < 100) {
+      team.deliver(g.below(inflight));  // any order: the network reorders freely
+    } else if (inflight > 0 && (roll -= 100) < loss) {
+      team.drop(g.below(inflight));
+    } else if (inflight > 0 && (roll -= loss) < dup) {
+      team.duplicate(g.below(inflight));
+    } else if (roll < 100 + loss + dup + timers) {
+      team.fire_timer(r);  // a timer may fire at any moment (asynchronous timing)
+    } else if (roll < 100 + loss + dup + timers + initiations) {
+      team.initiate(r, proposals[g.below(proposals.size())]);
     } else {
-      team.crash_and_restart(r, *rc::gen::arbitrary<std::uint64_t>());
+      team.crash_and_restart(r, g.next());
     }
     RC_ASSERT(team.exclusive());
   }
   RC_CLASSIFY(team.count_all(EventKind::swap_committed) > 0, "a swap committed under faults");
+  RC_CLASSIFY(team.count_all(EventKind::swap_rolled_back) > 0, "a swap rolled back");
   team.run_until_quiet();
   RC_ASSERT(team.exclusive());
   RC_ASSERT(!team.any_locked());
