@@ -24,6 +24,10 @@ if(ROLESWAP_SANITIZE)
   add_link_options(-fsanitize=${ROLESWAP_SANITIZE})
 endif()
 
+if(ROLESWAP_BUILD_TESTS)
+  enable_testing()
+endif()
+
 add_subdirectory(protocol)
 
 # Each component is optional and only built when its folder exists and its option is on.
@@ -40,7 +44,6 @@ if(ROLESWAP_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 if(ROLESWAP_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(ROLESWAP_BUILD_BENCHMARKS)

@@ -34,3 +34,20 @@ add_test(NAME protocol_install_consumer
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(protocol_install_consumer PROPERTIES LABELS protocol_install TIMEOUT 300)
+
+# The examples run as tests: the demo's monitor must see no shared role for the hardened variant and
+# the paper's double-forward moment for the paper's variants.
+if(TARGET roleswap-demo)
+  add_test(NAME example_demo_hardened COMMAND roleswap-demo hardened --lose-commit)
+  set_tests_properties(example_demo_hardened PROPERTIES PASS_REGULAR_EXPRESSION "moments with a role held twice: 0\n")
+  foreach(variant paper-resend paper-rollback)
+    add_test(NAME example_demo_${variant} COMMAND roleswap-demo ${variant})
+    set_tests_properties(example_demo_${variant} PROPERTIES PASS_REGULAR_EXPRESSION "moments with a role held twice: [1-9]")
+  endforeach()
+  add_test(NAME example_demo_bad_argument COMMAND roleswap-demo --no-such-flag)
+  set_tests_properties(example_demo_bad_argument PROPERTIES WILL_FAIL TRUE)
+endif()
+if(TARGET roleswap-udp-team)
+  add_test(NAME example_udp_team COMMAND roleswap-udp-team --port-base 47400 --swaps 4)
+  set_tests_properties(example_udp_team PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "swaps committed: [1-9]")
+endif()
