@@ -1,6 +1,7 @@
 find_package(rapidcheck REQUIRED)
 
-set(protocol_test_sources hardened_test.cpp paper_test.cpp wire_test.cpp properties_test.cpp state_test.cpp)
+set(protocol_test_sources hardened_test.cpp paper_test.cpp wire_test.cpp properties_test.cpp state_test.cpp
+  auth_test.cpp)
 
 # The core promises C++17 and C++20: the same tests are built and run under both.
 # rapidcheck prints its seed; replay a failure with RC_PARAMS="seed=<seed>".

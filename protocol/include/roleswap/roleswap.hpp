@@ -1,6 +1,7 @@
 // Everything of the roleswap protocol core in one include.
 #pragma once
 
+#include "roleswap/auth.hpp"
 #include "roleswap/config.hpp"
 #include "roleswap/message.hpp"
 #include "roleswap/node.hpp"

@@ -49,8 +49,9 @@ enum class DecodeError : std::uint8_t {
   role_out_of_range,
   bad_assignment,     ///< an assignment entry outside the roles, or a role past the team size
   inconsistent,       ///< fields that contradict the message type
+  bad_tag,            ///< authenticated frame (auth.hpp) whose HMAC does not verify
 };
-inline constexpr std::uint8_t kDecodeErrorCount = 14;
+inline constexpr std::uint8_t kDecodeErrorCount = 15;
 
 inline constexpr const char* to_string(DecodeError e) {
   switch (e) {
@@ -68,6 +69,7 @@ inline constexpr const char* to_string(DecodeError e) {
     case DecodeError::role_out_of_range: return "role-out-of-range";
     case DecodeError::bad_assignment: return "bad-assignment";
     case DecodeError::inconsistent: return "inconsistent";
+    case DecodeError::bad_tag: return "bad-tag";
   }
   return "?";
 }
