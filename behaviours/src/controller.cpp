@@ -301,6 +301,8 @@ RobotController::Behaviour RobotController::play_goalie(TimeUs now) {
   const Vec2 me = world_.pose().position;
   const bool in_zone = known && zone.contains(ball);
   const bool scoop = world_.ball_in_scoop();
+  // Transitions chain within one step (search -> acquire -> push) until the state is stable.
+  for (int hop = 0; hop < 4; ++hop) {
   const bool at_home = (me - home_).norm() <= p_.schema.home_tolerance;
   const bool near_home = (me - home_).norm() <= 2.0 * p_.schema.home_tolerance;
   PlayState next = fsm_.state();
@@ -329,7 +331,9 @@ RobotController::Behaviour RobotController::play_goalie(TimeUs now) {
       break;
     default: next = PlayState::search; break;
   }
-  if (fsm_.transition(next, now) && next == PlayState::return_home) choose_homebase(role::goalie);
+  if (!fsm_.transition(next, now)) break;
+  if (next == PlayState::return_home) choose_homebase(role::goalie);
+  }
 
   Behaviour b;
   switch (fsm_.state()) {
@@ -369,7 +373,6 @@ RobotController::Behaviour RobotController::play_field(RoleId role, TimeUs now) 
   const Rect zone = field_.zone_of(sub);
   const bool in_zone = known && zone.contains(ball);
   const bool scoop = world_.ball_in_scoop();
-  const bool at_home = (me - home_).norm() <= p_.schema.home_tolerance;
 
   const RobotId holder = world_.claim_holder();
   const RoleId holder_role = holder != kNoRobot ? world_.teammate(holder).claim_role : kNoRole;
@@ -377,6 +380,9 @@ RobotController::Behaviour RobotController::play_field(RoleId role, TimeUs now) 
   const bool support = holder != kNoRobot && supports(role, sub, holder_role) && (!claiming_ || holder_outranks);
   const bool yield = holder_outranks && !support;
 
+  // Transitions chain within one step (search -> acquire -> push) until the state is stable.
+  for (int hop = 0; hop < 4; ++hop) {
+  const bool at_home = (me - home_).norm() <= p_.schema.home_tolerance;
   const PlayState s = fsm_.state();
   PlayState next = s;
   if (support) {
@@ -420,7 +426,9 @@ RobotController::Behaviour RobotController::play_field(RoleId role, TimeUs now) 
       default: next = PlayState::search; break;
     }
   }
-  if (fsm_.transition(next, now) && next == PlayState::return_home) choose_homebase(role);
+  if (!fsm_.transition(next, now)) break;
+  if (next == PlayState::return_home) choose_homebase(role);
+  }
 
   Behaviour b;
   switch (fsm_.state()) {

@@ -116,7 +116,11 @@ TEST(CaseBasedPolicyTest, TheControllerProposesTheSwapWhenItsHalfbackLosesTheBal
   const CoordinationMessage team[] = {position_of(0, Vec2(-4.2, 0), role::goalie, 1),
                                       position_of(2, Vec2(-2.0, 1.0), role::floater, 1),
                                       position_of(3, Vec2(2.0, -1.0), role::forward, 1)};
-  EXPECT_EQ(p.step(role::halfback, Vec2(3.0, 0.3), true, team).state, "dribble");
+  Player& hb = p;
+  hb.pose.position = Vec2(-0.5, 0.3);
+  EXPECT_EQ(p.step(role::halfback, Vec2(-0.3, 0.3), true, team).state, "push");  // won it in our half
+  hb.pose.position = Vec2(2.8, 0.3);  // ...and dribbled it up the field
+  EXPECT_EQ(p.step(role::halfback, Vec2(3.0, 0.3), true).state, "dribble");
   EXPECT_FALSE(p.last.proposal.has_value());
   const auto& out = p.step(role::halfback, Vec2(3.6, 0.9), false);  // the opposing goalie took it
   ASSERT_TRUE(out.proposal.has_value());

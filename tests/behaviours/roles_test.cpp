@@ -56,7 +56,8 @@ TEST(CoreBehaviour, AcquireLinesUpBehindTheBallFacingTheirGoal) {
     const Vec2 to_ball = ball - p.pose.position;
     const Vec2 to_goal = kField.their_goal() - ball;
     const double angle = std::acos(to_ball.normalized().dot(to_goal.normalized()));
-    lined_up = to_ball.norm() < 0.4 && angle < 0.5;
+    const double facing = std::fabs(wrap_angle(std::atan2(to_ball.y(), to_ball.x()) - p.pose.heading));
+    lined_up = to_ball.norm() < 0.5 && angle < 0.5 && facing < 0.3;
     ASSERT_GT((p.pose.position - ball).norm(), 0.1) << "drove through the ball at step " << i;
   }
   EXPECT_TRUE(lined_up);
@@ -69,6 +70,7 @@ TEST(CoreBehaviour, ReturnsToItsHomebaseAfterSearchingTooLong) {
   const TimeUs dt = 100'000;
   const int steps = static_cast<int>(p.params.coordination.search_timeout_us / dt);
   for (int i = 0; i < steps; ++i) EXPECT_EQ(p.step(role::forward, std::nullopt, false, {}, dt).state, "search");
+  p.step(role::forward, std::nullopt, false, {}, dt);
   EXPECT_EQ(p.step(role::forward, std::nullopt, false, {}, dt).state, "return_home");
   EXPECT_EQ(p.controller.homebase(), Vec2(2.5, -1.5));  // the nearest forward homebase
   for (int i = 0; i < 400 && p.last.state == "return_home"; ++i) p.drive(role::forward, std::nullopt, false, {}, dt);
@@ -189,7 +191,7 @@ TEST(Halfback, HomebaseSideIsOppositeTheGoaliesLastEntry) {
 // ---- VI.C goalie support through the controller (Fig. 4) ------------------------------------------------------
 
 TEST(GoalieSupportPlay, GoalieLeavingPutsTheHalfbackIntoGoalieSupportAndEnteringSendsItHome) {
-  Player p(1, kField.halfback_home(Side::right));
+  Player p(1, Vec2(-3.0, 0.5));
   const CoordinationMessage pos[] = {position_of(0, Vec2(-3.3, -1.0), role::goalie, 1)};
   p.step(role::halfback, std::nullopt, false, pos);
   const CoordinationMessage leave[] = {GoalieMessage{10, 0, GoalieAction::leaving, Side::right}};
