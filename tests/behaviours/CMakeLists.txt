@@ -8,7 +8,7 @@ roleswap_add_test(behaviours_coordination_tests
   SOURCES coordination_test.cpp goalie_support_test.cpp world_model_test.cpp
   LIBS roleswap::behaviours)
 roleswap_add_test(behaviours_role_tests
-  SOURCES roles_test.cpp
+  SOURCES roles_test.cpp team_test.cpp
   LIBS roleswap::behaviours)
 roleswap_add_test(behaviours_policy_tests
   SOURCES policy_test.cpp hungarian_test.cpp
