@@ -433,6 +433,10 @@ RobotController::Behaviour RobotController::play_field(RoleId role, TimeUs now) 
   Behaviour b;
   switch (fsm_.state()) {
     case PlayState::support: {
+      if (holder == kNoRobot) {  // cannot happen (support implies a holder); stay safe anyway
+        b = look(now, playing);
+        break;
+      }
       const Teammate& t = world_.teammate(holder);
       const Vec2 holder_pos = world_.fresh(holder) ? t.position : ball;
       const double heading = world_.fresh(holder) ? t.heading : 0.0;
