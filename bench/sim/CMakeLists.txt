@@ -1,0 +1,1 @@
+roleswap_add_benchmark(roleswap-bench-sim SOURCES sim_bench.cpp LIBS roleswap::sim)

@@ -1,0 +1,36 @@
+# roleswap::sim: the ODE simulator (physics, sensing, referee, matches, recordings) and roleswap-sim.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 QUIET CONFIG)
+
+# The replay viewer is compiled in, so that roleswap-sim can write a self-contained page.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.html)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.html VIEWER_HTML)
+configure_file(src/viewer_template.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/viewer_template.cpp @ONLY)
+
+add_library(roleswap_sim
+  src/world.cpp
+  src/controller.cpp
+  src/teams.cpp
+  src/match.cpp
+  src/recorder.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/viewer_template.cpp)
+add_library(roleswap::sim ALIAS roleswap_sim)
+set_target_properties(roleswap_sim PROPERTIES EXPORT_NAME sim)
+target_include_directories(roleswap_sim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(roleswap_sim PUBLIC roleswap::protocol nlohmann_json::nlohmann_json PRIVATE PkgConfig::ODE)
+target_compile_features(roleswap_sim PUBLIC cxx_std_20)
+roleswap_warnings(roleswap_sim)
+
+add_executable(roleswap-sim tools/roleswap_sim_main.cpp)
+target_link_libraries(roleswap-sim PRIVATE roleswap::sim)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(roleswap-sim PRIVATE CLI11::CLI11)
+endif()
+roleswap_warnings(roleswap-sim)
+
+install(TARGETS roleswap_sim roleswap-sim EXPORT roleswapTargets)
+install(DIRECTORY include/roleswap/sim DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/roleswap)
