@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libode-dev
   cyclonedds-dev cyclonedds-tools openssl
   clang libclang-rt-14-dev spin
+  libpng-dev chromium
 )
 missing=()
 for p in "${packages[@]}"; do

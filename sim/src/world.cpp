@@ -156,11 +156,11 @@ void World::Impl::collide_pair(dGeomID g1, dGeomID g2) {
   dSurfaceParameters s{};
   if (with_ball && wall) {
     s.mode = dContactBounce | dContactApprox1;
-    s.mu = 0.3;
+    s.mu = cfg->ball.wall_mu;
     s.bounce = cfg->ball.wall_bounce;
   } else if (with_ball) {
     s.mode = dContactBounce | dContactApprox1;
-    s.mu = 0.4;
+    s.mu = cfg->ball.robot_mu;
     s.bounce = cfg->ball.robot_bounce;
   } else {
     s.mode = dContactApprox1;
@@ -580,10 +580,12 @@ void World::check_integrity() {
   const double ax = std::abs(bp[0]), ay = std::abs(bp[1]);
   const bool in_field = ax <= f.half_length() && ay <= f.half_width();
   const bool in_goal = ax <= f.half_length() + f.goal_depth && ay <= f.goal_width / 2;
-  if ((!in_field && !in_goal) || bp[2] < -0.02 || bp[2] > f.wall_height + 1.0) {
+  const bool out = (!in_field && !in_goal) || bp[2] < -0.02;
+  if (out && !ball_was_out_) {
     ++integrity_.ball_out;
     ball_out_now_ = true;
   }
+  ball_was_out_ = out;
   const RobotParams& rp = config_.robot;
   for (int i = 0; i < robot_count(); ++i) {
     RobotBodies& r = m.robots[static_cast<std::size_t>(i)];

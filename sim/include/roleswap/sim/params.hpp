@@ -47,6 +47,9 @@ struct BallParams {
   double ground_mu = 0.5;          ///< sliding friction ball/carpet
   double rolling_resistance = 0.04;///< c_rr on carpet; ODE rolling friction rho = c_rr * radius
   double spin_resistance = 0.002;  ///< m: ODE rhoN, friction torque about the contact normal
+  double wall_mu = 0.05;           ///< ball/wall friction: smooth painted walls (a spinning ball
+                                   ///< would otherwise climb a wall it hits hard, docs/sim.md)
+  double robot_mu = 0.3;           ///< ball/robot friction
   double wall_bounce = 0.6;        ///< restitution ball/wall
   double robot_bounce = 0.35;      ///< restitution ball/robot
   double ground_bounce = 0.3;      ///< restitution ball/ground (only matters if it is lifted)

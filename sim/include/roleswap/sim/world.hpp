@@ -82,7 +82,7 @@ class World {
 
   /// Puts a robot at a pose, at rest, upright, its trailer straight behind it.
   void place_robot(int robot, Pose2 pose);
-  /// Puts the ball on the ground at (x, y) with a horizontal velocity.
+  /// Puts the ball on the ground at (x, y) with a velocity (rolling, if horizontal).
   void place_ball(double x, double y, double vx = 0, double vy = 0, double vz = 0);
   /// Wheel surface speeds in m/s; clamped to +-max_wheel_speed, reached through the motor ramp.
   void set_wheel_command(int robot, double left, double right);
@@ -129,6 +129,7 @@ class World {
   IntegrityCounters integrity_;
   WorldStats stats_;
   bool ball_out_now_ = false;
+  bool ball_was_out_ = false;
   bool nan_now_ = false;
   std::vector<int> flipped_now_;
 };
