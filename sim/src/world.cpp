@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -127,6 +128,7 @@ struct World::Impl {
   }
 
   void add_contact(dBodyID b1, dBodyID b2, const dContact& c) {
+    stats->max_penetration = std::max(stats->max_penetration, static_cast<double>(c.geom.depth));
     dJointID j = dJointCreateContact(world, contacts, &c);
     dJointAttach(j, b1, b2);
     ++stats->contacts;
@@ -538,16 +540,28 @@ void World::step() {
   }
   std::fill(m.pair_contact.begin(), m.pair_contact.end(), std::uint8_t{0});
   std::fill(m.bumped.begin(), m.bumped.end(), std::uint8_t{0});
+  const bool prof = config_.profile;
+  using clock = std::chrono::steady_clock;
+  auto lap = [prof, t = prof ? clock::now() : clock::time_point{}](std::uint64_t& into) mutable {
+    if (!prof) return;
+    const auto now = clock::now();
+    into += static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(now - t).count());
+    t = now;
+  };
   dSpaceCollide(m.space, &m, &Impl::near_callback);
+  lap(stats_.collide_ns);
   m.ground_contacts();
+  lap(stats_.ground_ns);
   const unsigned long saved = dRandGetSeed();
   dRandSetSeed(m.ode_seed);
   dWorldQuickStep(m.world, dt);
   m.ode_seed = dRandGetSeed();
   dRandSetSeed(saved);
   dJointGroupEmpty(m.contacts);
+  lap(stats_.solve_ns);
   ++stats_.steps;
   check_integrity();
+  lap(stats_.check_ns);
 }
 
 void World::check_integrity() {
@@ -597,6 +611,10 @@ void World::check_integrity() {
     }
     r.flipped = flipped;
     if (r.hitch) {
+      dVector3 a1, a2;
+      dJointGetHingeAnchor(r.hitch, a1);
+      dJointGetHingeAnchor2(r.hitch, a2);
+      stats_.max_hitch_gap = std::max(stats_.max_hitch_gap, std::hypot(a1[0] - a2[0], a1[1] - a2[1], a1[2] - a2[2]));
       const double a = dJointGetHingeAngle(r.hitch);
       const bool past = std::abs(a) > rp.hitch_stop + rp.hitch_stop_tolerance;
       if (past && !r.past_stop) ++integrity_.hitch_past_stop;

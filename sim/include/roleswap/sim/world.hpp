@@ -30,6 +30,7 @@ struct WorldConfig {
   PhysicsParams physics;
   int robots_per_team = 4;
   SpaceKind space = SpaceKind::sweep_and_prune;
+  bool profile = false;  ///< time the phases of each step into WorldStats (benchmark only)
 };
 
 /// What the physics can tell about one robot.
@@ -65,6 +66,13 @@ struct WorldStats {
   std::uint64_t steps = 0;
   std::uint64_t contacts = 0;        ///< contact joints created, summed over steps
   std::uint64_t narrow_tests = 0;    ///< geom pairs handed to dCollide, summed over steps
+  double max_hitch_gap = 0;          ///< m: worst separation of a hitch's two anchor points (solver error)
+  double max_penetration = 0;        ///< m: deepest contact seen (solver and step-size error)
+  // With WorldConfig::profile, wall time spent per phase, summed over steps (nanoseconds).
+  std::uint64_t collide_ns = 0;      ///< broad and narrow phase (dSpaceCollide)
+  std::uint64_t ground_ns = 0;       ///< wheel, ball and tipped-box ground contacts
+  std::uint64_t solve_ns = 0;        ///< dWorldQuickStep and emptying the contact group
+  std::uint64_t check_ns = 0;        ///< integrity detectors
 };
 
 class World {
