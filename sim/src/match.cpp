@@ -114,29 +114,33 @@ Match::Match(const MatchConfig& config, std::unique_ptr<TeamController> home,
   for (std::size_t t = 0; t < 2; ++t) m.report.teams[t].name = teams_[t]->name();
 
   // Kick-off of the first half by the home team.
-  auto kickoff = [&](TeamSide kicking) {
-    for (int t = 0; t < 2; ++t) {
-      const auto side = static_cast<TeamSide>(t);
-      for (int k = 0; k < m.n; ++k) {
-        Pose2 p{kKickoff[k % 8][0], kKickoff[k % 8][1], 0};
-        if (side == kicking && k == m.n - 1) p = {-0.5, 0, 0};
-        const int g = t * m.n + k;
-        world_->place_robot(g, from_team(p, side));
-        m.odo[static_cast<std::size_t>(g)].estimate = p;
-        m.kickoff_flag[static_cast<std::size_t>(g)] = true;
-      }
-    }
-    world_->place_ball(0, 0);
-    m.progress_x = m.progress_y = 0;
-    m.progress_timer = 0;
-    ++m.report.referee.kickoffs;
-  };
   kickoff(TeamSide::home);
-  m.states.resize(static_cast<std::size_t>(total));
-  for (int i = 0; i < total; ++i) m.states[static_cast<std::size_t>(i)] = world_->robot(i);
 }
 
 Match::~Match() = default;
+
+void Match::kickoff(TeamSide kicking) {
+  Impl& m = *impl_;
+  World& w = *world_;
+  for (int t = 0; t < 2; ++t) {
+    const auto side = static_cast<TeamSide>(t);
+    for (int k = 0; k < m.n; ++k) {
+      Pose2 p{kKickoff[k % 8][0], kKickoff[k % 8][1], 0};
+      if (side == kicking && k == m.n - 1) p = {-0.5, 0, 0};
+      const int g = t * m.n + k;
+      w.place_robot(g, from_team(p, side));
+      m.odo[static_cast<std::size_t>(g)].estimate = p;  // robots are re-localised when placed
+      m.kickoff_flag[static_cast<std::size_t>(g)] = true;
+    }
+  }
+  w.place_ball(0, 0);
+  m.progress_x = m.progress_y = 0;
+  m.progress_timer = 0;
+  m.pause_until = w.time_us() + static_cast<TimeUs>(std::llround(config_.referee.kickoff_pause * 1e6));
+  ++m.report.referee.kickoffs;
+  m.states.resize(static_cast<std::size_t>(2 * m.n));
+  for (int i = 0; i < 2 * m.n; ++i) m.states[static_cast<std::size_t>(i)] = w.robot(i);
+}
 
 void Match::attach_recorder(Recorder* recorder, double frame_period) {
   impl_->recorder = recorder;
@@ -271,25 +275,6 @@ void Match::step() {
   }
 
   // --- Referee.
-  auto kickoff = [&](TeamSide kicking) {
-    for (int t = 0; t < 2; ++t) {
-      const auto side = static_cast<TeamSide>(t);
-      for (int k = 0; k < m.n; ++k) {
-        Pose2 p{kKickoff[k % 8][0], kKickoff[k % 8][1], 0};
-        if (side == kicking && k == m.n - 1) p = {-0.5, 0, 0};
-        const int g = t * m.n + k;
-        w.place_robot(g, from_team(p, side));
-        m.odo[static_cast<std::size_t>(g)].estimate = p;  // robots are re-localised when placed
-        m.kickoff_flag[static_cast<std::size_t>(g)] = true;
-      }
-    }
-    w.place_ball(0, 0);
-    m.progress_x = m.progress_y = 0;
-    m.progress_timer = 0;
-    m.pause_until = w.time_us() + static_cast<TimeUs>(std::llround(config_.referee.kickoff_pause * 1e6));
-    ++m.report.referee.kickoffs;
-    for (int i = 0; i < total; ++i) m.states[static_cast<std::size_t>(i)] = w.robot(i);
-  };
   auto nearest_clear_spot = [&](double x, double y) {
     auto spots = f.penalty_spots();
     std::sort(spots.begin(), spots.end(), [&](const auto& a, const auto& b2) {

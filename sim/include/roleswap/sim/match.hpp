@@ -115,6 +115,8 @@ class Match {
   struct Impl;
 
  private:
+  void kickoff(TeamSide kicking);
+
   MatchConfig config_;
   std::unique_ptr<World> world_;
   std::array<std::unique_ptr<TeamController>, 2> teams_;

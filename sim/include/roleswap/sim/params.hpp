@@ -111,9 +111,9 @@ struct SensorParams {
   double scoop_depth_margin = 0.05;///< m: ball-in-scoop if its centre is this close to the scoop
   // Odometry: systematic drift from per-robot wheel radius and track errors drawn once per match,
   // plus white noise on each wheel's travel.
-  double wheel_scale_error = 0.01; ///< max |relative error| of each wheel's assumed radius
-  double track_scale_error = 0.02; ///< max |relative error| of the assumed wheel track
-  double wheel_travel_noise = 0.02;///< sigma of a wheel's travel noise per metre travelled
+  double wheel_scale_error = 0.005; ///< max |relative error| of each wheel's assumed radius
+  double track_scale_error = 0.01; ///< max |relative error| of the assumed wheel track
+  double wheel_travel_noise = 0.01;///< m per sqrt(m): a wheel's travel noise (a random walk)
 };
 
 /// The physics engine settings (ODE 0.16, double precision, dWorldQuickStep only).
