@@ -352,5 +352,66 @@ TEST(Hardened, PersistIsRequestedWheneverDurableStateChanges) {
   EXPECT_FALSE(out2.persist);
 }
 
+
+TEST(Hardened, DuplicateLockIsAcknowledgedAgain) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  const Message lock = team.copy_of(MsgType::lock, 1, 2);
+  team.deliver(static_cast<std::size_t>(team.find(MsgType::lock, 1, 2)));
+  team.drop_all([](const Message& m) { return m.type == MsgType::ack_lock; });  // the first ACKLOCK is lost
+  team.inject(lock);
+  EXPECT_GE(team.find(MsgType::ack_lock, 2, 1), 0);
+  EXPECT_EQ(team.node(2).phase(), Phase::locked);
+}
+
+TEST(Hardened, AckSwapWhileCommittingGetsTheOutcomeAgain) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  team.deliver_rounds(3);
+  const Message ack = team.copy_of(MsgType::ack_swap, 2, 1);
+  team.deliver_rounds(1);  // every ACKSWAP in: committing
+  ASSERT_EQ(team.node(1).phase(), Phase::committing);
+  team.drop_all([](const Message&) { return true; });
+  team.inject(ack);  // robot 2 asks again (its COMMIT was lost)
+  ASSERT_EQ(team.in_flight().size(), 1u);
+  EXPECT_EQ(team.in_flight()[0].msg.type, MsgType::commit);
+  EXPECT_EQ(team.in_flight()[0].msg.to, 2);
+}
+
+TEST(Hardened, BackoffIsPreemptedByAnotherRobotsLock) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  team.drop_all([](const Message&) { return true; });
+  team.fire_timer(1);
+  ASSERT_EQ(team.node(1).phase(), Phase::backoff);
+  EXPECT_EQ(team.initiate(1, paper_swap()), Reject::backing_off);
+  team.initiate(3, paper_swap());
+  team.deliver(static_cast<std::size_t>(team.find(MsgType::lock, 3, 1)));
+  EXPECT_EQ(team.node(1).phase(), Phase::locked);
+  const Event& last_abort = *std::find_if(team.events(1).rbegin(), team.events(1).rend(),
+                                          [](const Event& e) { return e.kind == EventKind::swap_aborted; });
+  EXPECT_EQ(last_abort.detail, static_cast<std::uint8_t>(AbortCause::preempted));
+  EXPECT_FALSE(last_abort.retry);
+  team.run_until_quiet();
+  EXPECT_EQ(team.holdings(), paper_swap());
+}
+
+TEST(Hardened, StaleNackMakesTheInitiatorNumberAboveItsTeammates) {
+  TestTeam team(four_robots());
+  // Robot 3 runs many attempts first, so its teammates' promises are far ahead of robot 1's counter.
+  for (int i = 0; i < 5; ++i) {
+    team.initiate(3, i % 2 ? TeamConfig::identity_assignment(4) : paper_swap());
+    team.run_until_quiet();
+  }
+  const std::uint32_t ahead = team.node(2).attempt().seq;
+  ASSERT_GE(ahead, 5u);
+  // Robot 1 heard all of that, so it numbers above it; a robot that did not (restarted with old
+  // durable state) is told by the NACKs and renumbers.
+  team.initiate(1, paper_swap());
+  EXPECT_GT(team.node(1).attempt().seq, ahead);
+  team.run_until_quiet();
+  EXPECT_EQ(team.holdings(), paper_swap());
+}
+
 }  // namespace
 }  // namespace roleswap::testing
