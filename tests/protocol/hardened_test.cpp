@@ -413,5 +413,41 @@ TEST(Hardened, StaleNackMakesTheInitiatorNumberAboveItsTeammates) {
   EXPECT_EQ(team.holdings(), paper_swap());
 }
 
+
+TEST(Hardened, PromiseNeverGoesBackwardsAfterAFarJump) {
+  // Found by the libFuzzer node harness: a LOCK numbered far above everything heard was accepted,
+  // the Lamport counter refused the jump, and the robot's next own attempt was numbered below its
+  // promise. Now such a LOCK is refused, and own attempts are numbered above the promise.
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  Message far = team.copy_of(MsgType::lock, 1, 2);
+  far.attempt.seq = 1u << 25;
+  const NodeState before = team.node(2).state();
+  team.inject(far);
+  EXPECT_EQ(team.node(2).state(), before);
+  EXPECT_EQ(team.rejected(2, Reject::inconsistent), 1);
+  // A large but believable jump is accepted, and the next own attempt is numbered above it.
+  Message big = far;
+  big.attempt.seq = (1u << 24) - 5;
+  team.drop_all([](const Message&) { return true; });
+  team.inject(big);
+  ASSERT_EQ(team.node(2).phase(), Phase::locked);
+  team.fire_timer(2);
+  ASSERT_EQ(team.node(2).phase(), Phase::idle);
+  ASSERT_EQ(team.initiate(2, paper_swap()), Reject::none);
+  EXPECT_GT(team.node(2).attempt().seq, big.attempt.seq);
+}
+
+TEST(Hardened, RefusesToInitiateWhenNumbersAreExhausted) {
+  TeamConfig cfg = four_robots();
+  NodeState s = Node(cfg, 1, 1).state();
+  s.attempt = Attempt{UINT32_MAX, 0, 3};
+  s.seq = UINT32_MAX;
+  Node n(cfg, s);
+  Output out;
+  EXPECT_EQ(n.initiate(paper_swap(), 0, out), Reject::exhausted);
+  EXPECT_TRUE(out.messages.empty());
+}
+
 }  // namespace
 }  // namespace roleswap::testing

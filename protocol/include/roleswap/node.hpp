@@ -73,8 +73,9 @@ enum class Reject : std::uint8_t {
   // Reasons that initiate() returns:
   invalid_proposal,  ///< the proposed assignment is not valid for the team
   backing_off,       ///< the previous attempt is waiting to retry
+  exhausted,         ///< attempt numbers are used up (only reachable by forged messages)
 };
-inline constexpr std::uint8_t kRejectCount = 18;
+inline constexpr std::uint8_t kRejectCount = 19;
 
 inline constexpr const char* to_string(Reject r) {
   switch (r) {
@@ -96,6 +97,7 @@ inline constexpr const char* to_string(Reject r) {
     case Reject::wrong_phase: return "wrong-phase";
     case Reject::invalid_proposal: return "invalid-proposal";
     case Reject::backing_off: return "backing-off";
+    case Reject::exhausted: return "exhausted";
   }
   return "?";
 }
@@ -138,6 +140,7 @@ enum class AbortCause : std::uint8_t {
   swap_unacked = 4,  ///< paper-resend: SWAP resent max_resends times without every ACKSWAP
   nothing_to_do = 5, ///< a repair attempt found every role already held
   conflicting_holdings = 6, ///< a repair attempt found a role reported twice (never under S1)
+  exhausted = 7,     ///< attempt numbers are used up (only reachable by forged messages)
 };
 
 struct Event {
@@ -308,6 +311,7 @@ class Node {
     if (s_.phase == Phase::backoff) return Reject::backing_off;
     if (s_.phase != Phase::idle) return Reject::busy;
     if (check_assignment(*cfg_, proposal) != AssignmentError::ok) return Reject::invalid_proposal;
+    if (highest_seq() == UINT32_MAX) return Reject::exhausted;
     s_.plan = proposal;
     s_.flags &= static_cast<std::uint8_t>(~NodeState::kFlagRepair);
     s_.retries_left = cfg_->timing.lock_retries;
@@ -347,10 +351,17 @@ class Node {
     return a.seq == b.seq && a.initiator == b.initiator;
   }
 
-  // Lamport update. A jump of more than 2^24 attempts is not believed: it can only be forged, and
+  // Lamport update. A jump of 2^24 attempts or more is not believed: it can only be forged, and
   // believing it would let one forged message push the counter to wrap-around.
+  static constexpr std::uint32_t kMaxSeqJump = 1u << 24;
   void bump_seq(std::uint32_t seen) {
-    if (seen > s_.seq && seen - s_.seq < (1u << 24)) s_.seq = seen;
+    if (seen > s_.seq && seen - s_.seq < kMaxSeqJump) s_.seq = seen;
+  }
+  // The highest attempt number this robot has heard of or promised: its own next attempt must be
+  // numbered above it, or its promise would go backwards.
+  // (The paper's robots number their attempts from their own counter alone.)
+  std::uint32_t highest_seq() const {
+    return hardened() && s_.attempt.seq > s_.seq ? s_.attempt.seq : s_.seq;
   }
 
   Reject check_header(const Message& m) const {
@@ -399,6 +410,9 @@ class Node {
       reply(out, MsgType::nack, m.from, m.attempt, static_cast<std::uint8_t>(NackReason::stale));
       return reject(out, m, Reject::stale_attempt);
     }
+    // ... and not implausibly far above everything heard so far (the same bound as bump_seq).
+    if (hardened() && m.attempt.seq - highest_seq() >= kMaxSeqJump && m.attempt.seq > highest_seq())
+      return reject(out, m, Reject::inconsistent);
     if (s_.phase == Phase::backoff) emit_abort(out, AbortCause::preempted, false);
     s_.attempt = m.attempt;
     s_.role_before = s_.role;
@@ -533,7 +547,7 @@ class Node {
   }
 
   void start_attempt(TimeUs now, Output& out) {
-    s_.seq += 1;
+    s_.seq = highest_seq() + 1;  // callers refuse when this would wrap
     s_.attempt = Attempt{s_.seq, s_.incarnation, s_.self};
     s_.acks = bit(s_.self);
     s_.resends = 0;
@@ -550,6 +564,7 @@ class Node {
   }
 
   void start_repair(TimeUs now, Output& out) {
+    if (highest_seq() == UINT32_MAX) return;
     s_.flags |= NodeState::kFlagRepair;
     s_.retries_left = cfg_->timing.lock_retries;
     start_attempt(now, out);
@@ -664,7 +679,12 @@ class Node {
       case Phase::idle:  // hardened: repair of a missing role
         if (hardened() && s_.role == kNoRole) start_repair(now, out);
         return;
-      case Phase::backoff: return start_attempt(now, out);
+      case Phase::backoff:
+        if (highest_seq() == UINT32_MAX) {
+          s_.phase = Phase::idle;
+          return emit_abort(out, AbortCause::exhausted, false);
+        }
+        return start_attempt(now, out);
       case Phase::locked:
         // No progress: unlock. Safe, because a locked robot has not let go of anything (hardened);
         // the paper's robots also unlock here after taking a SWAP, with whatever role they hold.
