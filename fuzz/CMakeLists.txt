@@ -17,7 +17,7 @@ install(DIRECTORY include/roleswap DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # The harnesses always build with a plain main() that replays files (the corpus runs as a test with
 # any compiler); with ROLESWAP_BUILD_LIBFUZZER (clang only) they also build as libFuzzer binaries.
 option(ROLESWAP_BUILD_LIBFUZZER "Build the libFuzzer harnesses (clang: CC=clang CXX=clang++)" OFF)
-set(ROLESWAP_FUZZ_HARNESSES wire node)
+set(ROLESWAP_FUZZ_HARNESSES wire node CACHE INTERNAL "libFuzzer harnesses")
 set(ROLESWAP_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus CACHE INTERNAL "seed corpus of the harnesses")
 foreach(h IN LISTS ROLESWAP_FUZZ_HARNESSES)
   add_executable(roleswap-fuzz-corpus-${h} libfuzzer/${h}_fuzzer.cpp libfuzzer/corpus_main.cpp)
