@@ -1,0 +1,208 @@
+// roleswap-fuzz: the chaos fuzzer's command line (contract in docs/fuzzing.md).
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <regex>
+
+#include "roleswap/fuzz/engine.hpp"
+#include "roleswap/fuzz/report.hpp"
+
+using namespace roleswap;
+using namespace roleswap::fuzz;
+using nlohmann::json;
+
+namespace {
+
+int replay_main(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    std::fprintf(stderr, "roleswap-fuzz: cannot read %s\n", path.c_str());
+    return 2;
+  }
+  ReplayFile f;
+  try {
+    f = parse_replay(json::parse(in));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "roleswap-fuzz: %s: %s\n", path.c_str(), e.what());
+    return 2;
+  }
+  const ReplayResult r = Engine<>::replay(f.team, f.seed, f.steps);
+  std::printf("%s", steps_text(f.team, r.executed).c_str());
+  if (r.violation == Violation::none) {
+    std::printf("no violation in %zu steps (the file names %s)\n", r.executed.size(), to_string(f.property));
+    return 0;
+  }
+  std::printf("%s violated at step %zu: %s\n", to_string(r.violation), r.violation_step + 1, r.detail.c_str());
+  return 1;
+}
+
+Variant parse_variant(const std::string& s) {
+  for (Variant v : {Variant::hardened, Variant::paper_resend, Variant::paper_rollback})
+    if (s == to_string(v)) return v;
+  throw CLI::ValidationError("--variant", "must be hardened, paper-resend or paper-rollback");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"roleswap-fuzz: the chaos fuzzer (seeded loss, delay, duplication, partitions, clock skew, crashes)"};
+  std::string variant = "hardened", json_out, replay_file, replay_dir = ".", delay;
+  int robots = 4;
+  std::uint64_t runs = 0, seed = 1;
+  double seconds = 0, loss = 0, dup = 0, crash = 0, partition = 0, skew = 0, run_seconds = 3.0;
+  bool reorder = false, swarm = false, liveness = false, no_shrink = false;
+  app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback");
+  auto* robots_opt = app.add_option("--robots", robots, "team size, 2..16")->check(CLI::Range(2, 16));
+  auto* runs_opt = app.add_option("--runs", runs, "number of seeded runs");
+  auto* seconds_opt = app.add_option("--seconds", seconds, "run for this much wall time")->check(CLI::PositiveNumber);
+  runs_opt->excludes(seconds_opt);
+  app.add_option("--seed", seed, "first seed (run i uses seed + i)");
+  app.add_option("--loss", loss, "independent loss per message, 0..1")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--dup", dup, "duplication chance per message, 0..1")->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--reorder", reorder, "let messages overtake each other (delay jitter)");
+  app.add_option("--delay-ms", delay, "latency LO..HI in ms (min LO, exponential tail capped at HI)");
+  app.add_option("--crash", crash, "crashes per robot per simulated second, 0..100")->check(CLI::Range(0.0, 100.0));
+  app.add_option("--partition", partition, "partitions per simulated second, 0..100")->check(CLI::Range(0.0, 100.0));
+  app.add_option("--clock-skew", skew, "clock drift up to PPM (and offsets up to 10 ms)")->check(CLI::Range(0.0, 100000.0));
+  app.add_flag("--swarm", swarm, "each run's seed draws every fault setting (and the team size unless --robots)");
+  app.add_flag("--liveness", liveness, "faults stop after the run time; then locks released, roles held within a bound");
+  app.add_option("--json", json_out, "write the JSON report to FILE, or - for stdout");
+  app.add_option("--replay", replay_file, "re-execute a replay file")->check(CLI::ExistingFile);
+  app.add_option("--replay-dir", replay_dir, "where replay files of violations are written");
+  app.add_option("--run-seconds", run_seconds, "simulated seconds per run")->check(CLI::Range(0.01, 3600.0));
+  app.add_flag("--no-shrink", no_shrink, "write the whole failing trace, unshrunk");
+  try {
+    app.parse(argc, argv);
+    if (replay_file.empty() && runs == 0 && seconds == 0) throw CLI::ValidationError("one of --runs or --seconds is required");
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  if (!replay_file.empty()) return replay_main(replay_file);
+
+  FaultConfig base;
+  TeamConfig team;
+  try {
+    team.variant = parse_variant(variant);
+    base.loss = loss;
+    base.dup = dup;
+    base.reorder = reorder;
+    if (!delay.empty()) {
+      std::smatch m;
+      if (!std::regex_match(delay, m, std::regex(R"((\d+(?:\.\d+)?)\.\.(\d+(?:\.\d+)?))")))
+        throw CLI::ValidationError("--delay-ms", "must be LO..HI, e.g. 1..20");
+      const double lo = std::stod(m[1]), hi = std::stod(m[2]);
+      if (hi < lo || hi > 60000) throw CLI::ValidationError("--delay-ms", "needs LO <= HI <= 60000");
+      base.min_delay_us = static_cast<TimeUs>(lo * 1000);
+      base.max_delay_us = static_cast<TimeUs>(hi * 1000);
+      base.mean_extra_delay_us = (base.max_delay_us - base.min_delay_us) / 2;
+      if (reorder) base.jitter_us = base.max_delay_us - base.min_delay_us;
+    } else if (reorder) {
+      base.jitter_us = 2000;
+    }
+    base.crash_per_s = crash;
+    base.partition_per_s = partition;
+    base.max_drift_ppm = skew;
+    base.max_clock_offset_us = skew > 0 ? 10'000 : 0;
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "roleswap-fuzz: %s\n", e.what());
+    return 2;
+  }
+
+  json violations = json::array();
+  std::uint64_t steps = 0, messages = 0, done = 0;
+  SwapStats swaps;
+  std::array<std::uint16_t, 8> coverage{};
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  TimeUs bound = 0;
+  std::string first_config;
+  for (std::uint64_t i = 0; runs ? i < runs : elapsed() < seconds; ++i) {
+    const std::uint64_t s = seed + i;
+    FaultConfig faults = base;
+    if (swarm) faults = robots_opt->count() ? FaultConfig::swarm(s, static_cast<std::uint8_t>(robots)) : FaultConfig::swarm(s);
+    else faults.robots = static_cast<std::uint8_t>(robots);
+    faults.seed = s;
+    RunOptions opt;
+    opt.team = team;
+    opt.team.robots = opt.team.roles = faults.robots;
+    opt.team.initial = TeamConfig::identity_assignment(faults.robots);
+    opt.seed = s;
+    opt.duration_us = static_cast<TimeUs>(run_seconds * 1e6);
+    if (liveness) faults.faults_until_us = opt.duration_us;
+    opt.faults = faults;
+    opt.liveness = liveness;
+    if (const std::string err = faults.validate(); !err.empty()) {
+      std::fprintf(stderr, "roleswap-fuzz: %s\n", err.c_str());
+      return 2;
+    }
+    if (i == 0) first_config = faults.describe();
+    Engine<> engine(opt);
+    bound = engine.options().liveness_bound_us;
+    RunResult r = engine.run();
+    ++done;
+    steps += r.steps;
+    messages += r.messages;
+    swaps.attempted += r.swaps.attempted;
+    swaps.committed += r.swaps.committed;
+    swaps.aborted += r.swaps.aborted;
+    swaps.rolled_back += r.swaps.rolled_back;
+    swaps.roleless_robot_seconds += r.swaps.roleless_robot_seconds;
+    for (std::size_t k = 0; k < 8; ++k) coverage[k] |= r.coverage[k];
+    if (r.ok()) continue;
+    // A violation: shrink (safety properties replay in async semantics), write the replay, report.
+    std::vector<Step> shown = r.trace;
+    if (!no_shrink && r.violation != Violation::liveness) shown = shrink(opt.team, s, r.trace, r.violation);
+    const std::string path = replay_dir + "/roleswap-fuzz-" + std::to_string(s) + "-" + to_string(r.violation) + ".replay.json";
+    std::ofstream(path) << replay_json(opt.team, s, r.violation, shown, faults, r.trace.size()).dump(1) << "\n";
+    std::fprintf(stderr, "violation of %s, seed %llu: %s\nconfiguration:\n%s%zu steps (of %zu recorded):\n%sreplay: %s\n",
+                 to_string(r.violation), static_cast<unsigned long long>(s), r.detail.c_str(), faults.describe().c_str(),
+                 shown.size(), r.trace.size(), steps_text(opt.team, shown).c_str(), path.c_str());
+    violations.push_back({{"property", to_string(r.violation)},
+                          {"seed", s},
+                          {"replay", path},
+                          {"trace_length", shown.size()},
+                          {"recorded_length", r.trace.size()},
+                          {"detail", r.detail},
+                          {"faults", json::parse(faults.to_json())}});
+    break;
+  }
+  const double wall = elapsed();
+  json report = {{"variant", variant},
+                 {"robots", robots},
+                 {"runs", done},
+                 {"steps", steps},
+                 {"messages", messages},
+                 {"seconds", wall},
+                 {"steps_per_second", wall > 0 ? static_cast<double>(steps) / wall : 0.0},
+                 {"violations", violations},
+                 {"coverage", {{"pairs_exercised", coverage_count(coverage)}, {"pairs_total", kCoveragePairs}}},
+                 {"swaps",
+                  {{"attempted", swaps.attempted},
+                   {"committed", swaps.committed},
+                   {"aborted", swaps.aborted},
+                   {"rolled_back", swaps.rolled_back},
+                   {"roleless_robot_seconds", swaps.roleless_robot_seconds}}},
+                 {"seed", seed},
+                 {"swarm", swarm},
+                 {"liveness", liveness}};
+  if (liveness) report["liveness_bound_us"] = bound;
+  if (!swarm) report["faults"] = json::parse(base.to_json());
+  if (json_out == "-") {
+    std::cout << report.dump(1) << "\n";
+  } else if (!json_out.empty()) {
+    std::ofstream out(json_out);
+    if (!out) {
+      std::fprintf(stderr, "roleswap-fuzz: cannot write %s\n", json_out.c_str());
+      return 2;
+    }
+    out << report.dump(1) << "\n";
+  } else {
+    std::fprintf(stderr, "%llu runs, %llu steps, %.0f steps/s, %zu violation(s)\n", static_cast<unsigned long long>(done),
+                 static_cast<unsigned long long>(steps), wall > 0 ? static_cast<double>(steps) / wall : 0.0, violations.size());
+  }
+  return violations.empty() ? 0 : 1;
+}
