@@ -220,6 +220,7 @@ ReplayFile parse_replay(const json& j) {
     s.now = sj.value("now_us", s.at);
     if (sj.contains("message")) {
       s.msg = message_from(sj["message"], t.robots);
+      s.msg.team = t.team_id;  // the explorer's format leaves the team out: it is the config's
       s.robot = s.kind == StepKind::deliver ? s.msg.to : s.msg.to;
     } else {
       s.robot = ranged<RobotId>(sj, "robot", 0, t.robots - 1);
