@@ -62,18 +62,8 @@ struct Harness {
     if (cfg.variant == Variant::hardened) {
       const Durable d = node.durable();
       ROLESWAP_FUZZ_CHECK(d.incarnation >= last_durable.incarnation);
-#ifndef ROLESWAP_FUZZ_STRICT
-      // Known core issue (reported to the lead; regression input in fuzz/regressions/): a LOCK whose
-      // seq jumps 2^24 or more above what the node has heard is accepted, but bump_seq() refuses to
-      // believe the jump, so the node's next own attempt is numbered below its promise. Until the
-      // core refuses such LOCKs (or numbers from max(seq, promise)), only that case is tolerated.
-      const bool known_issue = last_durable.promised.seq > d.promised.seq &&
-                               last_durable.promised.seq - d.promised.seq >= (1u << 23);
-#else
-      const bool known_issue = false;
-#endif
       // (An empty promise, Attempt{}, is the bottom whatever its initiator field says.)
-      ROLESWAP_FUZZ_CHECK(known_issue || !last_durable.promised.valid() || !(d.promised < last_durable.promised));
+      ROLESWAP_FUZZ_CHECK(!last_durable.promised.valid() || !(d.promised < last_durable.promised));
     }
     ROLESWAP_FUZZ_CHECK(out.messages.size() < Output::kMaxMessages);
     ROLESWAP_FUZZ_CHECK(out.events.size() < Output::kMaxEvents);
