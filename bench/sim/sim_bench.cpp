@@ -114,8 +114,49 @@ void BM_Match4v4_ContactsPerPair(benchmark::State& s) {
   play(s, c);
 }
 
+// Solver convergence on the hardest case for the drive model: a robot spinning in place with its
+// hitch at the stop, dragging the trailer round (wheel traction against the trailer wheels' side
+// grip). Reports the mean yaw rate over 6 s (converged value at high iteration counts) and the
+// curvature error of a steady turn (vl 0.3, vr 0.5 m/s) against kappa = (vr - vl) / (track v).
+void BM_SolverConvergence(benchmark::State& state) {
+  const int iterations = static_cast<int>(state.range(0));
+  double yaw_rate = 0, kappa_err = 0, hitch_gap = 0;
+  for (auto _ : state) {
+    WorldConfig c;
+    c.robots_per_team = 1;
+    c.physics.quickstep_iterations = iterations;
+    World w(c);
+    w.place_robot(0, {0, 0, 0});
+    w.place_robot(1, {3.5, 2.0, 0});
+    w.place_ball(-3.5, -2.0);
+    w.set_wheel_command(0, -0.5, 0.5);
+    double turned = 0, last = 0;
+    for (int i = 0; i < 6000; ++i) {
+      w.step();
+      const double th = w.robot(0).pose.theta;
+      turned += wrap_angle(th - last);
+      last = th;
+    }
+    yaw_rate = turned / 6.0;
+    hitch_gap = w.stats().max_hitch_gap;
+    World w2(c);
+    w2.place_robot(0, {0, 0, 0});
+    w2.place_robot(1, {3.5, 2.0, 0});
+    w2.place_ball(-3.5, -2.0);
+    w2.set_wheel_command(0, 0.3, 0.5);
+    for (int i = 0; i < 1500; ++i) w2.step();
+    const RobotState s = w2.robot(0);
+    const double ideal = 0.2 / (c.robot.wheel_track * 0.4);
+    kappa_err = 100.0 * (s.yaw_rate / s.speed - ideal) / ideal;
+  }
+  state.counters["spin_drag_rad_s"] = yaw_rate;
+  state.counters["kappa_err%"] = kappa_err;
+  state.counters["hitch_gap_mm"] = hitch_gap * 1e3;
+}
+
 }  // namespace
 
+BENCHMARK(BM_SolverConvergence)->Arg(5)->Arg(6)->Arg(8)->Arg(10)->Arg(20)->Arg(40)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Match4v4_TrailerRollingMu)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_Match4v4_ContactsPerPair)->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_Match4v4_Default)->Unit(benchmark::kMillisecond)->Iterations(3);

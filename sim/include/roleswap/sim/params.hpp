@@ -91,8 +91,8 @@ struct RobotParams {
   double trailer_wheel_radius = 0.04; ///< m, two passive wheels
   double trailer_wheel_track = 0.33;  ///< m
   double trailer_wheel_lateral_mu = 0.9; ///< side grip of a passive wheel
-  double trailer_rolling_mu = 0.0;    ///< rolling resistance of a passive wheel; 0 drops the
-                                      ///< friction row (20 % faster, docs/sim.md)
+  double trailer_rolling_mu = 0.0;    ///< rolling resistance of a passive wheel; 0 (free
+                                      ///< rolling) drops a friction row per wheel
   double trailer_clearance = 0.13; ///< m: the trailer body rides above the drive unit
   double hitch_stop = 1.5707963267948966; ///< rad, +- stop of the hitch hinge
   double hitch_stop_tolerance = 0.0873;   ///< rad (5 degrees) overshoot before it counts
