@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include <time.h>
+
 #include <nlohmann/json.hpp>
 
 #include "roleswap/hash.hpp"
@@ -73,6 +75,7 @@ struct Match::Impl {
   TimeUs frame_period_us = 50'000;
   TimeUs next_frame = 0;
   double wall_seconds = 0;
+  double cpu_seconds = 0;
 };
 
 Match::Match(const MatchConfig& config, std::unique_ptr<TeamController> home,
@@ -400,10 +403,20 @@ void Match::step() {
   }
 }
 
+namespace {
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+}  // namespace
+
 void Match::run_for(double seconds) {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = thread_cpu_seconds();
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(seconds / config_.world.physics.step));
   for (std::uint64_t i = 0; i < steps; ++i) step();
+  impl_->cpu_seconds += thread_cpu_seconds() - cpu_start;
   impl_->wall_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
@@ -417,6 +430,7 @@ MatchReport Match::report() const {
   r.sim_seconds = world_->time();
   r.wall_seconds = impl_->wall_seconds;
   r.real_time_factor = r.wall_seconds > 0 ? r.sim_seconds / r.wall_seconds : 0;
+  r.cpu_seconds = impl_->cpu_seconds;
   const double len = std::max(r.sim_seconds, 1e-12);
   for (std::size_t t = 0; t < 2; ++t) {
     r.teams[t].possession /= len;
@@ -466,6 +480,8 @@ nlohmann::json to_json(const MatchReport& r, const MatchConfig& config) {
       {"sim_seconds", r.sim_seconds},
       {"wall_seconds", r.wall_seconds},
       {"real_time_factor", r.real_time_factor},
+      {"cpu_seconds", r.cpu_seconds},
+      {"real_time_factor_cpu", r.cpu_seconds > 0 ? r.sim_seconds / r.cpu_seconds : 0.0},
       {"goals", per_team([](const TeamReport& t) { return t.goals; })},
       {"possession",
        {{"home", r.teams[0].possession}, {"away", r.teams[1].possession},

@@ -42,10 +42,8 @@ TEST(Match, SameSeedSameStateHashAfterAMinuteOfPlay) {
   auto [h3, r3] = play(8);
   EXPECT_EQ(h1, h2);
   EXPECT_NE(h1, h3);
-  for (auto* r : {&r1, &r2}) {
-    r->erase("wall_seconds");
-    r->erase("real_time_factor");
-  }
+  for (auto* r : {&r1, &r2})
+    for (const char* k : {"wall_seconds", "real_time_factor", "cpu_seconds", "real_time_factor_cpu"}) r->erase(k);
   EXPECT_EQ(r1.dump(), r2.dump());
   EXPECT_EQ(r1["integrity"]["nan"], 0);
 }
@@ -327,10 +325,8 @@ TEST(Cli, SameSeedSameReportButTheWallClock) {
                     rec.string() + " --html " + html.string()),
             0);
   auto ja = read_json(a), jb = read_json(b);
-  for (auto* j : {&ja, &jb}) {
-    j->erase("wall_seconds");
-    j->erase("real_time_factor");
-  }
+  for (auto* j : {&ja, &jb})
+    for (const char* k : {"wall_seconds", "real_time_factor", "cpu_seconds", "real_time_factor_cpu"}) j->erase(k);
   EXPECT_EQ(ja.dump(), jb.dump());
   const auto jr = read_json(rec);
   EXPECT_EQ(jr["frames"].size(), 61u);

@@ -69,6 +69,8 @@ struct MatchReport {
   double sim_seconds = 0;
   double wall_seconds = 0;
   double real_time_factor = 0;
+  double cpu_seconds = 0;         ///< CPU time of this thread in run()/run_for() (a shared machine's
+                                  ///< wall clock includes other processes' turns)
   std::array<TeamReport, 2> teams;
   double possession_contested = 0;
   double possession_free = 0;
@@ -80,8 +82,8 @@ struct MatchReport {
   std::uint64_t contacts = 0;
 };
 
-/// The report as JSON (schema in docs/sim.md). Only wall_seconds and real_time_factor depend on
-/// anything but the configuration and the seed.
+/// The report as JSON (schema in docs/sim.md). Only wall_seconds, cpu_seconds and the two
+/// real-time factors depend on anything but the configuration and the seed.
 nlohmann::json to_json(const MatchReport& report, const MatchConfig& config);
 
 class Match {
