@@ -154,8 +154,17 @@ void BM_SolverConvergence(benchmark::State& state) {
   state.counters["hitch_gap_mm"] = hitch_gap * 1e3;
 }
 
+// The straightforward model: every wheel a body on a hinge (velocity motors on the driven ones).
+void BM_Match4v4_WheelBodies(benchmark::State& s) {
+  MatchConfig c = base();
+  c.world.wheels = WheelModel::bodies;
+  c.world.physics.quickstep_iterations = static_cast<int>(s.range(0));
+  play(s, c);
+}
+
 }  // namespace
 
+BENCHMARK(BM_Match4v4_WheelBodies)->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SolverConvergence)->Arg(5)->Arg(6)->Arg(8)->Arg(10)->Arg(20)->Arg(40)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Match4v4_TrailerRollingMu)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_Match4v4_ContactsPerPair)->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond)->Iterations(3);

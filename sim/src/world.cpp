@@ -94,6 +94,9 @@ struct RobotBodies {
   std::vector<dGeomID> trailer_geoms;
   double cmd_left = 0, cmd_right = 0;   // commanded surface speeds
   double act_left = 0, act_right = 0;   // motor speeds after the ramp
+  // WheelModel::bodies only: left, right drive wheels, then left, right trailer wheels.
+  std::array<dBodyID, 4> wheel{};
+  std::array<dJointID, 4> axle{};
   bool flipped = false;
   bool past_stop = false;
 };
@@ -224,6 +227,20 @@ bool ground_heading(dBodyID body, dVector3 out) {
 void World::Impl::ground_contacts() {
   const RobotParams& rp = cfg->robot;
   for (RobotBodies& r : robots) {
+    if (cfg->wheels == WheelModel::bodies) {
+      // Straightforward model: each wheel body on the ground with isotropic friction.
+      for (std::size_t k = 0; k < 4; ++k) {
+        if (!r.wheel[k]) continue;
+        const double radius = k < 2 ? rp.wheel_radius : rp.trailer_wheel_radius;
+        dContact c{};
+        if (!sphere_ground(r.wheel[k], SupportPoint{0, 0, 0, radius}, c)) continue;
+        c.surface.mode = dContactApprox1;
+        c.surface.mu = k < 2 ? rp.wheel_mu : rp.trailer_wheel_lateral_mu;
+        add_contact(r.wheel[k], nullptr, c);
+      }
+      dContact c{};
+      if (sphere_ground(r.drive, drive_support[2], c)) add_contact(r.drive, nullptr, c);  // caster
+    } else {
     dVector3 fwd = {0, 0, 0, 0};
     const bool has_fwd = ground_heading(r.drive, fwd);
     for (std::size_t k = 0; k < drive_support.size(); ++k) {
@@ -263,6 +280,7 @@ void World::Impl::ground_contacts() {
         }
         add_contact(r.trailer, nullptr, c);
       }
+    }
     }
     // Boxes meet the ground only when a robot is tipped far enough for them to reach it.
     auto box_ground = [&](const std::vector<dGeomID>& geoms) {
@@ -455,6 +473,28 @@ World::World(const WorldConfig& config) : config_(config), impl_(std::make_uniqu
       dJointSetHingeParam(r.hitch, dParamStopERP, 0.4);
       dJointSetHingeParam(r.hitch, dParamStopCFM, 1e-6);
     }
+    if (config_.wheels == WheelModel::bodies) {
+      for (std::size_t k = 0; k < 4; ++k) {
+        dBodyID parent = k < 2 ? r.drive : r.trailer;
+        if (!parent) continue;
+        const SupportPoint& sp = k < 2 ? m.drive_support[k] : m.trailer_support[k - 2];
+        r.wheel[k] = dBodyCreate(m.world);
+        dMass wm;
+        dMassSetCylinderTotal(&wm, k < 2 ? rp.wheel_mass : rp.wheel_mass / 2, 2, sp.radius, 0.03);
+        dBodySetMass(r.wheel[k], &wm);
+        dVector3 at;
+        dBodyGetRelPointPos(parent, sp.x, sp.y, sp.z, at);
+        dBodySetPosition(r.wheel[k], at[0], at[1], at[2]);
+        dBodySetRotation(r.wheel[k], dBodyGetRotation(parent));
+        r.axle[k] = dJointCreateHinge(m.world, nullptr);
+        dJointAttach(r.axle[k], parent, r.wheel[k]);
+        dJointSetHingeAnchor(r.axle[k], at[0], at[1], at[2]);
+        dVector3 axis;
+        dBodyVectorToWorld(parent, 0, -1, 0, axis);  // positive rate rolls the robot forward
+        dJointSetHingeAxis(r.axle[k], axis[0], axis[1], axis[2]);
+        if (k < 2) dJointSetHingeParam(r.axle[k], dParamFMax, rp.wheel_max_torque);
+      }
+    }
   }
   // Spread the initial robots so that none overlap (callers place them properly).
   for (int i = 0; i < n_robots; ++i)
@@ -492,6 +532,17 @@ void World::place_robot(int robot, Pose2 pose) {
   }
   r.act_left = r.act_right = 0;
   r.cmd_left = r.cmd_right = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (!r.wheel[k]) continue;
+    dBodyID parent = k < 2 ? r.drive : r.trailer;
+    const SupportPoint& sp = k < 2 ? m.drive_support[k] : m.trailer_support[k - 2];
+    dVector3 at;
+    dBodyGetRelPointPos(parent, sp.x, sp.y, sp.z, at);
+    dBodySetPosition(r.wheel[k], at[0], at[1], at[2]);
+    dBodySetRotation(r.wheel[k], rot);
+    dBodySetLinearVel(r.wheel[k], 0, 0, 0);
+    dBodySetAngularVel(r.wheel[k], 0, 0, 0);
+  }
 }
 
 void World::place_ball(double x, double y, double vx, double vy, double vz) {
@@ -516,6 +567,11 @@ void World::set_wheel_command(int robot, double left, double right) {
 void World::freeze_robot(int robot) {
   RobotBodies& r = impl_->robots.at(static_cast<std::size_t>(robot));
   r.cmd_left = r.cmd_right = r.act_left = r.act_right = 0;
+  for (dBodyID wb : r.wheel)
+    if (wb) {
+      dBodySetLinearVel(wb, 0, 0, 0);
+      dBodySetAngularVel(wb, 0, 0, 0);
+    }
   dBodySetLinearVel(r.drive, 0, 0, 0);
   dBodySetAngularVel(r.drive, 0, 0, 0);
   if (r.trailer) {
@@ -537,6 +593,10 @@ void World::step() {
   for (RobotBodies& r : m.robots) {
     r.act_left += std::clamp(r.cmd_left - r.act_left, -dv, dv);
     r.act_right += std::clamp(r.cmd_right - r.act_right, -dv, dv);
+    if (r.axle[0]) {
+      dJointSetHingeParam(r.axle[0], dParamVel, r.act_left / config_.robot.wheel_radius);
+      dJointSetHingeParam(r.axle[1], dParamVel, r.act_right / config_.robot.wheel_radius);
+    }
   }
   std::fill(m.pair_contact.begin(), m.pair_contact.end(), std::uint8_t{0});
   std::fill(m.bumped.begin(), m.bumped.end(), std::uint8_t{0});
@@ -578,8 +638,10 @@ void World::check_integrity() {
     return true;
   };
   bool finite = finite_body(m.ball);
-  for (const RobotBodies& r : m.robots)
+  for (const RobotBodies& r : m.robots) {
     finite = finite && finite_body(r.drive) && (!r.trailer || finite_body(r.trailer));
+    for (dBodyID wb : r.wheel) finite = finite && (!wb || finite_body(wb));
+  }
   if (!finite) {
     ++integrity_.nan;
     nan_now_ = true;
@@ -643,6 +705,10 @@ RobotState World::robot(int robot) const {
   s.yaw_rate = w[2];
   s.wheel_left = r.act_left;
   s.wheel_right = r.act_right;
+  if (r.axle[0]) {  // encoders: the wheels' turning relative to the drive unit
+    s.wheel_left = dJointGetHingeAngleRate(r.axle[0]) * config_.robot.wheel_radius;
+    s.wheel_right = dJointGetHingeAngleRate(r.axle[1]) * config_.robot.wheel_radius;
+  }
   if (r.trailer) {
     const dReal* tr = dBodyGetRotation(r.trailer);
     s.trailer = {axle[0], axle[1], std::atan2(tr[4], tr[0])};
@@ -697,6 +763,8 @@ std::uint64_t World::state_hash() const {
   for (const RobotBodies& r : m.robots) {
     body(r.drive);
     if (r.trailer) body(r.trailer);
+    for (dBodyID wb : r.wheel)
+      if (wb) body(wb);
     v.push_back(r.act_left);
     v.push_back(r.act_right);
   }

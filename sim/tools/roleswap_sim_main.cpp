@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   int robots = 4;
   double physics_hz = 1000, control_hz = 20, frame_hz = 20;
   int iterations = PhysicsParams{}.quickstep_iterations;
-  std::string space = "sap";
+  std::string space = "sap", wheels = "contact";
   bool no_trailer = false, list_teams = false;
   app.add_option("--seconds", seconds, "simulated match length in seconds")->check(CLI::Range(0.0, 36000.0));
   app.add_option("--seed", seed, "match seed (every random stream derives from it)");
@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--frame-hz", frame_hz, "recording frame rate")->check(CLI::Range(1.0, 1000.0));
   app.add_option("--iterations", iterations, "QuickStep iterations")->check(CLI::Range(1, 200));
   app.add_option("--space", space, "broad phase: sap, hash or simple")->check(CLI::IsMember({"sap", "hash", "simple"}));
+  app.add_option("--wheels", wheels, "wheel model: contact (default) or bodies (hinged wheel bodies, slower)")
+      ->check(CLI::IsMember({"contact", "bodies"}));
   app.add_flag("--no-trailer", no_trailer, "robots without trailers");
   app.add_flag("--list-teams", list_teams, "list the known teams and exit");
   try {
@@ -82,6 +84,7 @@ int main(int argc, char** argv) {
     config.world.robot.with_trailer = !no_trailer;
     config.world.space = space == "hash" ? SpaceKind::hash : space == "simple" ? SpaceKind::simple
                                                                                 : SpaceKind::sweep_and_prune;
+    config.world.wheels = wheels == "bodies" ? WheelModel::bodies : WheelModel::contact;
     config.control_period = 1.0 / control_hz;
     Match match(config, registry.make(home, robots, derive_seed(seed, 0, Stream::team)),
                 registry.make(away, robots, derive_seed(seed, 1, Stream::team)));

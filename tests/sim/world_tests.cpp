@@ -80,6 +80,29 @@ TEST(DifferentialDrive, TurnsInPlace) {
   EXPECT_NEAR(s.pose.y, 0.0, 0.02);
 }
 
+// The straightforward model (wheel bodies on motorised hinges), kept for comparison, must also be a
+// differential drive; it is less exact (QuickStep lets the hinges give a little).
+TEST(DifferentialDrive, WheelBodiesModelAlsoDrivesAndTurns) {
+  WorldConfig c = one_robot_config();
+  c.wheels = WheelModel::bodies;
+  World w(c);
+  w.place_robot(0, {0, 0, 0});
+  w.place_robot(1, {3.5, 2.0, 0});
+  w.place_ball(-3.5, -2.0);
+  w.set_wheel_command(0, 0.5, 0.5);
+  for (int i = 0; i < 2000; ++i) w.step();
+  RobotState s = w.robot(0);
+  EXPECT_NEAR(s.speed, 0.5, 0.02);
+  EXPECT_NEAR(s.wheel_left, 0.5, 0.02);  // encoder from the hinge rate
+  EXPECT_GT(s.pose.x, 0.85);
+  w.set_wheel_command(0, 0.3, 0.5);
+  for (int i = 0; i < 1500; ++i) w.step();
+  s = w.robot(0);
+  const double expected = 0.2 / (c.robot.wheel_track * 0.4);
+  EXPECT_NEAR(s.yaw_rate / s.speed, expected, 0.05 * expected);
+  EXPECT_EQ(w.integrity().total(), 0u);
+}
+
 TEST(Trailer, FollowsThroughATurnAndStraightensAgain) {
   OneRobot r;
   r.world.place_robot(0, {-2.0, -1.0, 0});

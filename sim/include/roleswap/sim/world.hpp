@@ -23,6 +23,11 @@ inline const char* to_string(TeamSide s) { return s == TeamSide::home ? "home" :
 /// How broad-phase collision is done. docs/sim.md has the measured costs.
 enum class SpaceKind : std::uint8_t { simple, hash, sweep_and_prune };
 
+/// How wheels are modelled. `contact` (default): a driven wheel is a contact point under the drive
+/// unit whose contact motion is the wheel's surface speed. `bodies`: the straightforward model,
+/// each wheel a body on a hinge (velocity motor for driven wheels), kept for comparison.
+enum class WheelModel : std::uint8_t { contact, bodies };
+
 struct WorldConfig {
   FieldParams field;
   BallParams ball;
@@ -30,6 +35,7 @@ struct WorldConfig {
   PhysicsParams physics;
   int robots_per_team = 4;
   SpaceKind space = SpaceKind::sweep_and_prune;
+  WheelModel wheels = WheelModel::contact;
   bool profile = false;  ///< time the phases of each step into WorldStats (benchmark only)
 };
 
