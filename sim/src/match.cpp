@@ -64,6 +64,7 @@ struct Match::Impl {
   std::vector<std::string> roles;
   std::vector<bool> role_known;
   std::vector<bool> kickoff_flag;
+  std::vector<bool> bumped;  // since the robot's last tick
   std::vector<std::vector<Message>> inbox;
   std::vector<RobotState> states;  // this step's robot states
   MatchReport report;
@@ -112,6 +113,7 @@ Match::Match(const MatchConfig& config, std::unique_ptr<TeamController> home,
   m.roles.assign(static_cast<std::size_t>(total), "");
   m.role_known.assign(static_cast<std::size_t>(total), false);
   m.kickoff_flag.assign(static_cast<std::size_t>(total), true);
+  m.bumped.assign(static_cast<std::size_t>(total), false);
   m.inbox.resize(static_cast<std::size_t>(total));
   m.report.seed = config_.seed;
   for (std::size_t t = 0; t < 2; ++t) m.report.teams[t].name = teams_[t]->name();
@@ -153,6 +155,8 @@ void Match::attach_recorder(Recorder* recorder, double frame_period) {
 }
 
 bool Match::finished() const { return world_->time() + 1e-9 >= config_.seconds; }
+
+const std::string& Match::role(int robot) const { return impl_->roles.at(static_cast<std::size_t>(robot)); }
 
 Pose2 Match::odometry(int robot) const { return impl_->odo.at(static_cast<std::size_t>(robot)).estimate; }
 
@@ -213,7 +217,8 @@ void Match::step() {
       p.field = &f;
       p.robot = &rp;
       p.ball_in_scoop = w.ball_in_scoop(static_cast<int>(g), sp.scoop_depth_margin);
-      p.bumped = w.bumped(static_cast<int>(g));
+      p.bumped = m.bumped[g];
+      m.bumped[g] = false;
       p.kickoff = m.kickoff_flag[g];
       m.kickoff_flag[g] = false;
       // Camera: everything within range and field of view, with noise and misses.
@@ -262,7 +267,10 @@ void Match::step() {
 
   // --- Physics.
   w.step();
-  for (int i = 0; i < total; ++i) m.states[static_cast<std::size_t>(i)] = w.robot(i);
+  for (int i = 0; i < total; ++i) {
+    m.states[static_cast<std::size_t>(i)] = w.robot(i);
+    if (w.bumped(i)) m.bumped[static_cast<std::size_t>(i)] = true;
+  }
 
   // --- Odometry integration from the wheels' turning (slip goes unnoticed, as on the robot).
   for (int i = 0; i < total; ++i) {
@@ -415,7 +423,14 @@ void Match::run_for(double seconds) {
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = thread_cpu_seconds();
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(seconds / config_.world.physics.step));
-  for (std::uint64_t i = 0; i < steps; ++i) step();
+  stopped_ = false;
+  for (std::uint64_t i = 0; i < steps; ++i) {
+    step();
+    if (observer_ && !observer_(*this)) {
+      stopped_ = true;
+      break;
+    }
+  }
   impl_->cpu_seconds += thread_cpu_seconds() - cpu_start;
   impl_->wall_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }

@@ -251,6 +251,34 @@ TEST(TeamInterface, TickHookRunsOncePerTeamTickAndSwapCountersAreReported) {
   EXPECT_EQ(j["swaps"]["rolled_back"], 0);
 }
 
+TEST(Match, ObserverCanStopTheRunAndSeesRoles) {
+  Match m(config_with(10, 1), team("basic"), team("chase"));
+  int calls = 0;
+  m.set_observer([&calls](const Match& match) {
+    ++calls;
+    return match.world().time() < 1.0;
+  });
+  m.run();
+  EXPECT_TRUE(m.stopped());
+  EXPECT_EQ(calls, 1000);
+  EXPECT_NEAR(m.world().time(), 1.0, 1e-9);
+  EXPECT_EQ(m.role(0), "goalie");
+  EXPECT_EQ(m.role(4), "chaser");
+}
+
+TEST(Sensing, BumpIsReportedWhenTheDriveUnitTouchesAWall) {
+  ProbeTeam home(4);
+  Probe* p1 = home.probes[1];
+  p1->drive = {0.4, 0.4};
+  Match m(config_with(10, 1), std::move(home.team), team("idle"));
+  m.world().place_robot(1, {0.0, 1.9, 1.5707963267948966});  // facing the side wall, 0.6 m from it
+  m.run_for(3.0);
+  bool bumped = false;
+  for (const Perception& p : p1->seen) bumped = bumped || p.bumped;
+  EXPECT_TRUE(bumped);
+  EXPECT_FALSE(p1->seen.front().bumped);
+}
+
 TEST(TeamInterface, RegistryRejectsUnknownNames) {
   EXPECT_THROW(TeamRegistry::instance().make("no-such-team", 4, 0), std::invalid_argument);
   EXPECT_TRUE(TeamRegistry::instance().contains("chase"));

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -99,10 +100,17 @@ class Match {
 
   /// One physics step, with the control ticks, referee decisions and statistics due at it.
   void step();
-  /// Steps until the match's configured length (or `seconds` more of simulation time).
+  /// Steps until the match's configured length (or `seconds` more of simulation time), or until
+  /// the observer returns false.
   void run();
   void run_for(double seconds);
   bool finished() const;
+  /// Called after every step (an invariant monitor, say); returning false stops run()/run_for()
+  /// at that step, and stopped() tells.
+  void set_observer(std::function<bool(const Match&)> observer) { observer_ = std::move(observer); }
+  bool stopped() const { return stopped_; }
+  /// The role label a robot's controller reported at its last tick ("" before its first).
+  const std::string& role(int robot) const;
 
   MatchReport report() const;
   const World& world() const { return *world_; }
@@ -123,6 +131,8 @@ class Match {
   std::unique_ptr<World> world_;
   std::array<std::unique_ptr<TeamController>, 2> teams_;
   std::unique_ptr<Impl> impl_;
+  std::function<bool(const Match&)> observer_;
+  bool stopped_ = false;
 };
 
 }  // namespace roleswap::sim
