@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -72,6 +73,16 @@ int main(int argc, char** argv) {
   if (!record.empty() && !ends_with(record, ".html") && !ends_with(record, ".json")) {
     std::cerr << "roleswap-sim: --record needs a .html or .json file name, got '" << record << "'\n";
     return 2;
+  }
+
+  // Fail before a long run, not after it, when an output file cannot be written.
+  for (const std::string* path : {&record, &html, &json_out}) {
+    if (path->empty() || *path == "-") continue;
+    std::ofstream probe(*path, std::ios::app);
+    if (!probe) {
+      std::cerr << "roleswap-sim: cannot write '" << *path << "'\n";
+      return 2;
+    }
   }
 
   try {

@@ -336,6 +336,8 @@ TEST(Cli, RejectsBadArgumentsWithExitCode2) {
   EXPECT_EQ(run_cli("--seconds abc"), 2);
   EXPECT_EQ(run_cli("--record out.txt --seconds 1"), 2);
   EXPECT_EQ(run_cli("--no-such-option"), 2);
+  EXPECT_EQ(run_cli("--seconds 1 --json /nonexistent-dir/report.json"), 2);
+  EXPECT_EQ(run_cli("--robots 9 --seconds 1"), 2);
   EXPECT_EQ(run_cli("--list-teams"), 0);
 }
 
