@@ -75,8 +75,16 @@ WheelCommand attack(const Perception& p, double bx, double by) {
   const double rn = std::hypot(rx, ry);
   if (rn < 1e-6 || (rx * ux + ry * uy) / rn > 0.85) return steer_to(p.odometry, bx, by, speed, rp);
   const double back = 0.45;
-  const double px = std::clamp(bx - ux * back, -f.half_length() + 0.3, f.half_length() - 0.3);
-  const double py = std::clamp(by - uy * back, -f.half_width() + 0.3, f.half_width() - 0.3);
+  double px = bx - ux * back, py = by - uy * back;
+  if (rx * ux + ry * uy < 0.1) {
+    // The robot is level with the ball or goal-side of it: go round it on the robot's side,
+    // rather than through it (which would push the ball towards its own goal).
+    const double side = (ux * -ry - uy * -rx) >= 0 ? 1.0 : -1.0;  // which side of the line the robot is
+    px = bx - ux * 0.2 - uy * side * 0.5;
+    py = by - uy * 0.2 + ux * side * 0.5;
+  }
+  px = std::clamp(px, -f.half_length() + 0.3, f.half_length() - 0.3);
+  py = std::clamp(py, -f.half_width() + 0.3, f.half_width() - 0.3);
   return steer_to(p.odometry, px, py, speed, rp);
 }
 
