@@ -42,10 +42,8 @@ TEST(Match, SameSeedSameStateHashAfterAMinuteOfPlay) {
   auto [h3, r3] = play(8);
   EXPECT_EQ(h1, h2);
   EXPECT_NE(h1, h3);
-  for (auto* r : {&r1, &r2}) {
-    r->erase("wall_seconds");
-    r->erase("real_time_factor");
-  }
+  for (auto* r : {&r1, &r2})
+    for (const char* k : {"wall_seconds", "real_time_factor", "cpu_seconds", "real_time_factor_cpu"}) r->erase(k);
   EXPECT_EQ(r1.dump(), r2.dump());
   EXPECT_EQ(r1["integrity"]["nan"], 0);
 }
@@ -253,6 +251,34 @@ TEST(TeamInterface, TickHookRunsOncePerTeamTickAndSwapCountersAreReported) {
   EXPECT_EQ(j["swaps"]["rolled_back"], 0);
 }
 
+TEST(Match, ObserverCanStopTheRunAndSeesRoles) {
+  Match m(config_with(10, 1), team("basic"), team("chase"));
+  int calls = 0;
+  m.set_observer([&calls](const Match& match) {
+    ++calls;
+    return match.world().time() < 1.0;
+  });
+  m.run();
+  EXPECT_TRUE(m.stopped());
+  EXPECT_EQ(calls, 1000);
+  EXPECT_NEAR(m.world().time(), 1.0, 1e-9);
+  EXPECT_EQ(m.role(0), "goalie");
+  EXPECT_EQ(m.role(4), "chaser");
+}
+
+TEST(Sensing, BumpIsReportedWhenTheDriveUnitTouchesAWall) {
+  ProbeTeam home(4);
+  Probe* p1 = home.probes[1];
+  p1->drive = {0.4, 0.4};
+  Match m(config_with(10, 1), std::move(home.team), team("idle"));
+  m.world().place_robot(1, {0.0, 1.9, 1.5707963267948966});  // facing the side wall, 0.6 m from it
+  m.run_for(3.0);
+  bool bumped = false;
+  for (const Perception& p : p1->seen) bumped = bumped || p.bumped;
+  EXPECT_TRUE(bumped);
+  EXPECT_FALSE(p1->seen.front().bumped);
+}
+
 TEST(TeamInterface, RegistryRejectsUnknownNames) {
   EXPECT_THROW(TeamRegistry::instance().make("no-such-team", 4, 0), std::invalid_argument);
   EXPECT_TRUE(TeamRegistry::instance().contains("chase"));
@@ -310,6 +336,8 @@ TEST(Cli, RejectsBadArgumentsWithExitCode2) {
   EXPECT_EQ(run_cli("--seconds abc"), 2);
   EXPECT_EQ(run_cli("--record out.txt --seconds 1"), 2);
   EXPECT_EQ(run_cli("--no-such-option"), 2);
+  EXPECT_EQ(run_cli("--seconds 1 --json /nonexistent-dir/report.json"), 2);
+  EXPECT_EQ(run_cli("--robots 9 --seconds 1"), 2);
   EXPECT_EQ(run_cli("--list-teams"), 0);
 }
 
@@ -327,10 +355,8 @@ TEST(Cli, SameSeedSameReportButTheWallClock) {
                     rec.string() + " --html " + html.string()),
             0);
   auto ja = read_json(a), jb = read_json(b);
-  for (auto* j : {&ja, &jb}) {
-    j->erase("wall_seconds");
-    j->erase("real_time_factor");
-  }
+  for (auto* j : {&ja, &jb})
+    for (const char* k : {"wall_seconds", "real_time_factor", "cpu_seconds", "real_time_factor_cpu"}) j->erase(k);
   EXPECT_EQ(ja.dump(), jb.dump());
   const auto jr = read_json(rec);
   EXPECT_EQ(jr["frames"].size(), 61u);

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -69,6 +70,8 @@ struct MatchReport {
   double sim_seconds = 0;
   double wall_seconds = 0;
   double real_time_factor = 0;
+  double cpu_seconds = 0;         ///< CPU time of this thread in run()/run_for() (a shared machine's
+                                  ///< wall clock includes other processes' turns)
   std::array<TeamReport, 2> teams;
   double possession_contested = 0;
   double possession_free = 0;
@@ -80,8 +83,8 @@ struct MatchReport {
   std::uint64_t contacts = 0;
 };
 
-/// The report as JSON (schema in docs/sim.md). Only wall_seconds and real_time_factor depend on
-/// anything but the configuration and the seed.
+/// The report as JSON (schema in docs/sim.md). Only wall_seconds, cpu_seconds and the two
+/// real-time factors depend on anything but the configuration and the seed.
 nlohmann::json to_json(const MatchReport& report, const MatchConfig& config);
 
 class Match {
@@ -97,10 +100,17 @@ class Match {
 
   /// One physics step, with the control ticks, referee decisions and statistics due at it.
   void step();
-  /// Steps until the match's configured length (or `seconds` more of simulation time).
+  /// Steps until the match's configured length (or `seconds` more of simulation time), or until
+  /// the observer returns false.
   void run();
   void run_for(double seconds);
   bool finished() const;
+  /// Called after every step (an invariant monitor, say); returning false stops run()/run_for()
+  /// at that step, and stopped() tells.
+  void set_observer(std::function<bool(const Match&)> observer) { observer_ = std::move(observer); }
+  bool stopped() const { return stopped_; }
+  /// The role label a robot's controller reported at its last tick ("" before its first).
+  const std::string& role(int robot) const;
 
   MatchReport report() const;
   const World& world() const { return *world_; }
@@ -121,6 +131,8 @@ class Match {
   std::unique_ptr<World> world_;
   std::array<std::unique_ptr<TeamController>, 2> teams_;
   std::unique_ptr<Impl> impl_;
+  std::function<bool(const Match&)> observer_;
+  bool stopped_ = false;
 };
 
 }  // namespace roleswap::sim

@@ -72,6 +72,8 @@ struct RobotParams {
   double max_wheel_speed = 0.91;   ///< m/s surface speed of a wheel (Cye top speed)
   double max_wheel_accel = 2.0;    ///< m/s^2, the motor's velocity ramp (estimate)
   double wheel_mu = 0.9;           ///< traction (rubber on carpet), both directions
+  double wheel_mass = 0.3;         ///< kg, only for WheelModel::bodies
+  double wheel_max_torque = 3.0;   ///< N m, only for WheelModel::bodies (above the traction limit)
   double caster_radius = 0.02;     ///< m, frictionless caster at the back of the drive unit
   double caster_offset = 0.09;     ///< m behind the wheel axle
 
@@ -91,8 +93,8 @@ struct RobotParams {
   double trailer_wheel_radius = 0.04; ///< m, two passive wheels
   double trailer_wheel_track = 0.33;  ///< m
   double trailer_wheel_lateral_mu = 0.9; ///< side grip of a passive wheel
-  double trailer_rolling_mu = 0.0;    ///< rolling resistance of a passive wheel; 0 drops the
-                                      ///< friction row (20 % faster, docs/sim.md)
+  double trailer_rolling_mu = 0.0;    ///< rolling resistance of a passive wheel; 0 (free
+                                      ///< rolling) drops a friction row per wheel
   double trailer_clearance = 0.13; ///< m: the trailer body rides above the drive unit
   double hitch_stop = 1.5707963267948966; ///< rad, +- stop of the hitch hinge
   double hitch_stop_tolerance = 0.0873;   ///< rad (5 degrees) overshoot before it counts
