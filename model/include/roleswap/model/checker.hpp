@@ -1,0 +1,768 @@
+// The explicit-state search over a Cluster: breadth-first (shortest traces), depth-first or seeded
+// random walks; a visited set of 64-bit XXH3 fingerprints (or whole states in exact mode); safety
+// properties on every state and transition; liveness (L1, L2) on the explored graph by fair-SCC
+// analysis under strong fairness of every delivery and timer (Emerson-Lei refinement).
+#pragma once
+
+#include <absl/container/flat_hash_map.h>
+#include <absl/container/flat_hash_set.h>
+#include <xxhash.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "roleswap/model/cluster.hpp"
+#include "roleswap/model/properties.hpp"
+
+namespace roleswap::model {
+
+enum class SearchKind : std::uint8_t { bfs, dfs, random };
+inline const char* to_string(SearchKind k) {
+  switch (k) {
+    case SearchKind::bfs: return "bfs";
+    case SearchKind::dfs: return "dfs";
+    case SearchKind::random: return "random";
+  }
+  return "?";
+}
+
+enum class Verdict : std::uint8_t { holds, violated, incomplete, unchecked };
+inline const char* to_string(Verdict v) {
+  switch (v) {
+    case Verdict::holds: return "holds";
+    case Verdict::violated: return "violated";
+    case Verdict::incomplete: return "incomplete";
+    case Verdict::unchecked: return "unchecked";
+  }
+  return "?";
+}
+
+struct SearchOptions {
+  SearchKind search = SearchKind::bfs;
+  bool exact = false;              ///< store whole states (no fingerprint collisions possible)
+  bool liveness = true;            ///< check L1 and L2 (needs the graph: state ids and edges)
+  bool check_determinism = false;  ///< re-execute every transition and compare
+  std::uint64_t max_states = 0;    ///< 0 = unlimited; reaching it ends in "incomplete"
+  std::uint64_t max_memory_bytes = 0;  ///< 0 = unlimited; reaching it ends in "incomplete"
+  std::uint64_t seed = 1;          ///< random walks
+  std::uint64_t walks = 10'000;
+  std::uint32_t walk_length = 400;
+  bool progress = false;           ///< a progress line on stderr every second
+};
+
+/// A path from the initial state as action indices (the n-th enabled action, in for_each_action
+/// order, of the state reached so far). For a lasso, the steps from cycle_start on repeat forever.
+struct Path {
+  std::vector<std::uint16_t> steps;
+  std::size_t cycle_start = SIZE_MAX;
+};
+
+struct PropertyOutcome {
+  Property property{};
+  Verdict verdict = Verdict::holds;
+  std::string note;
+  std::optional<Path> witness;  ///< violations: the (shortest, under BFS) counterexample
+};
+
+struct SearchResult {
+  Verdict verdict = Verdict::holds;
+  bool complete = false;
+  std::uint64_t states = 0;
+  std::uint64_t transitions = 0;
+  std::uint64_t blocked = 0;  ///< steps that waited on a full link (channel bound)
+  std::uint64_t depth = 0;
+  double seconds = 0;
+  double states_per_second = 0;
+  double visited_bytes = 0;       ///< memory of the visited set
+  double bytes_per_state = 0;     ///< visited set bytes / states
+  double trace_bytes_per_state = 0;
+  std::uint64_t peak_frontier = 0;
+  std::uint64_t peak_memory_bytes = 0;  ///< process peak RSS
+  double collision_probability = 0;  ///< chance that a fingerprint collision hid a state (0 in exact mode)
+  std::uint64_t edges = 0;
+  std::vector<PropertyOutcome> properties;
+  std::string stop_reason;
+
+  const PropertyOutcome* find(Property p) const {
+    for (const auto& o : properties)
+      if (o.property == p) return &o;
+    return nullptr;
+  }
+};
+
+inline std::uint64_t peak_rss_bytes() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  std::uint64_t kb = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "VmHWM: %lu kB", &kb) == 1) break;
+  std::fclose(f);
+  return kb * 1024;
+}
+
+namespace detail {
+
+/// The visited set: fingerprints only, fingerprints with state ids (liveness), or whole states.
+class Visited {
+ public:
+  enum class Mode { fingerprints, fingerprint_ids, exact };
+  explicit Visited(Mode m) : mode_(m) {}
+  Mode mode() const { return mode_; }
+
+  /// Inserts; returns {id of the state, whether it is new}. `next_id` is the id a new state gets.
+  std::pair<std::uint32_t, bool> insert(const std::uint8_t* bytes, std::size_t len, std::uint64_t fp,
+                                        std::uint32_t next_id) {
+    switch (mode_) {
+      case Mode::fingerprints: return {next_id, fps_.insert(fp).second};
+      case Mode::fingerprint_ids: {
+        auto [it, inserted] = ids_.try_emplace(fp, next_id);
+        return {it->second, inserted};
+      }
+      case Mode::exact: {
+        const std::string_view key(reinterpret_cast<const char*>(bytes), len);
+        auto it = exact_.find(key);
+        if (it != exact_.end()) return {it->second, false};
+        exact_.emplace(store(key), next_id);
+        return {next_id, true};
+      }
+    }
+    return {next_id, false};
+  }
+  std::size_t memory_bytes() const {
+    switch (mode_) {
+      case Mode::fingerprints: return fps_.capacity() * (sizeof(std::uint64_t) + 1);
+      case Mode::fingerprint_ids: return ids_.capacity() * (sizeof(std::pair<std::uint64_t, std::uint32_t>) + 1);
+      case Mode::exact: return exact_.capacity() * (sizeof(std::pair<std::string_view, std::uint32_t>) + 1) + arena_bytes_;
+    }
+    return 0;
+  }
+
+ private:
+  std::string_view store(std::string_view key) {
+    constexpr std::size_t kChunk = 1 << 20;
+    if (chunks_.empty() || used_ + key.size() > kChunk) {
+      chunks_.emplace_back(new char[kChunk]);
+      used_ = 0;
+      arena_bytes_ += kChunk;
+    }
+    char* p = chunks_.back().get() + used_;
+    std::memcpy(p, key.data(), key.size());
+    used_ += key.size();
+    return {p, key.size()};
+  }
+
+  Mode mode_;
+  absl::flat_hash_set<std::uint64_t> fps_;
+  absl::flat_hash_map<std::uint64_t, std::uint32_t> ids_;
+  absl::flat_hash_map<std::string_view, std::uint32_t> exact_;
+  std::vector<std::unique_ptr<char[]>> chunks_;
+  std::size_t used_ = 0;
+  std::size_t arena_bytes_ = 0;
+};
+
+struct Parent {
+  std::uint32_t parent;
+  std::uint16_t action;
+};
+
+struct Edge {
+  std::uint32_t src, dst, label;
+  std::uint16_t action;
+};
+
+inline std::uint64_t fingerprint(const std::uint8_t* bytes, std::size_t len) { return XXH3_64bits(bytes, len); }
+
+}  // namespace detail
+
+template <class NodeT = Node>
+class Checker {
+ public:
+  Checker(const Cluster<NodeT>& cluster, SearchOptions opt) : c_(cluster), opt_(opt) {}
+
+  SearchResult run() {
+    start_ = std::chrono::steady_clock::now();
+    init_outcomes();
+    const bool graph = opt_.liveness && opt_.search != SearchKind::random && !c_.spec().symmetry;
+    if (opt_.search == SearchKind::random) {
+      random_walks();
+    } else {
+      const auto mode = opt_.exact ? detail::Visited::Mode::exact
+                        : graph    ? detail::Visited::Mode::fingerprint_ids
+                                   : detail::Visited::Mode::fingerprints;
+      explore(mode, graph);
+    }
+    finish(graph);
+    return std::move(res_);
+  }
+
+  /// Replays a path; returns the worlds after each step (index 0 = initial) and the effects.
+  struct Replayed {
+    std::vector<World> worlds;
+    std::vector<Action> actions;
+    std::vector<StepEffects> effects;
+  };
+  static Replayed replay(const Cluster<NodeT>& c, const Path& path) {
+    Replayed r;
+    World w = c.initial();
+    r.worlds.push_back(w);
+    for (std::uint16_t k : path.steps) {
+      std::optional<Action> chosen;
+      std::uint16_t n = 0;
+      c.for_each_action(w, [&](const Action& a) {
+        if (n++ == k) chosen = a;
+      });
+      if (!chosen) throw std::runtime_error("replay: step index out of range");
+      StepEffects eff;
+      World next;
+      next.assign(w);
+      if (c.apply(next, *chosen, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
+      r.actions.push_back(*chosen);
+      r.effects.push_back(eff);
+      r.worlds.push_back(next);
+      w.assign(next);
+    }
+    return r;
+  }
+
+ private:
+  // ---- bookkeeping --------------------------------------------------------------------------------
+
+  void init_outcomes() {
+    for (Property p : {Property::S1, Property::S2, Property::S3, Property::deadlock, Property::L1, Property::L2,
+                       Property::sometimes_commit, Property::sometimes_roles_move}) {
+      PropertyOutcome o;
+      o.property = p;
+      res_.properties.push_back(o);
+    }
+    if (opt_.check_determinism) {
+      PropertyOutcome o;
+      o.property = Property::determinism;
+      res_.properties.push_back(o);
+    }
+    const TeamConfig& cfg = c_.team();
+    for (RoleId role = 0; role < cfg.roles; ++role)
+      if (cfg.pinned_robot[role] == kNoRobot) roles_to_move_ |= 1u << role;
+    for (RobotId r = 0; r < cfg.robots; ++r)
+      if (cfg.initial[r] != kNoRole) initial_holder_[cfg.initial[r]] = r;
+  }
+  PropertyOutcome& outcome(Property p) {
+    for (auto& o : res_.properties)
+      if (o.property == p) return o;
+    return res_.properties.front();
+  }
+  bool violated(Property p) { return outcome(p).verdict == Verdict::violated; }
+
+  Path path_to(std::uint32_t id) const {
+    Path p;
+    while (id != 0) {
+      p.steps.push_back(parents_[id].action);
+      id = parents_[id].parent;
+    }
+    std::reverse(p.steps.begin(), p.steps.end());
+    return p;
+  }
+  void report(Property p, Path path, std::string note = {}) {
+    PropertyOutcome& o = outcome(p);
+    if (o.verdict == Verdict::violated) return;
+    o.verdict = Verdict::violated;
+    o.witness = std::move(path);
+    o.note = std::move(note);
+  }
+  // Walks (random search) keep their path explicitly; explore() uses the parent log.
+  Path current_path(std::uint32_t parent_id, std::uint16_t action) const {
+    Path p = walk_ ? *walk_ : path_to(parent_id);
+    p.steps.push_back(action);
+    return p;
+  }
+
+  // ---- per-transition checks (shared by every search) -----------------------------------------------
+
+  // Checks a transition parent --action--> w (already applied). Returns nothing; records violations.
+  void check_transition(const World& w, const StepEffects& eff, std::uint32_t parent_id, std::uint16_t action,
+                        bool new_state) {
+    if (eff.stale_acted && !violated(Property::S3)) report(Property::S3, current_path(parent_id, action),
+                                                           "a stale message changed its receiver's state");
+    for (const Event& e : eff.out.events) {
+      if (e.kind == EventKind::swap_committed && !commit_seen_) {
+        commit_seen_ = true;
+        commit_path_ = current_path(parent_id, action);
+      }
+      if (e.kind == EventKind::role_taken && e.role < 32 && initial_holder_[e.role] != eff.actor)
+        roles_moved_ |= 1u << e.role;
+    }
+    if (!new_state) return;
+    if (!violated(Property::S1) && !exclusive_roles(c_.team(), w))
+      report(Property::S1, current_path(parent_id, action), "a role is held by two robots (or a pin is broken)");
+    if (!violated(Property::S2) && !valid_when_quiet(c_, w))
+      report(Property::S2, current_path(parent_id, action), "the team is quiet and the roles held are not a valid assignment");
+  }
+
+  // Expands one state: calls sink(action index, action, successor, effects) for every unblocked
+  // successor. Also decides deadlock for the state.
+  template <class Sink>
+  void expand(const World& w, std::uint32_t id, Sink&& sink) {
+    std::uint16_t k = 0;
+    std::size_t protocol_steps = 0, blocked_protocol = 0;
+    c_.for_each_action(w, [&](const Action& a) {
+      const std::uint16_t index = k++;
+      next_.assign(w);
+      const StepStatus st = c_.apply(next_, a, eff_);
+      if (st == StepStatus::blocked) {
+        ++res_.blocked;
+        if (a.is_protocol_step()) ++blocked_protocol;
+        return;
+      }
+      if (a.is_protocol_step()) ++protocol_steps;
+      if (opt_.check_determinism) check_determinism(w, a, id, index);
+      sink(index, a, next_, eff_);
+    });
+    if (protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock)) {
+      Path p = walk_ ? *walk_ : path_to(id);
+      report(Property::deadlock, std::move(p),
+             blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
+                              : "a robot is busy and no delivery or timer can happen");
+    }
+  }
+
+  void check_determinism(const World& w, const Action& a, std::uint32_t id, std::uint16_t index) {
+    World again;
+    again.assign(w);
+    StepEffects eff2;
+    c_.apply(again, a, eff2);
+    std::size_t l1 = c_.encode(next_, buf_.data());
+    std::size_t l2 = c_.encode(again, buf2_.data());
+    if (l1 != l2 || std::memcmp(buf_.data(), buf2_.data(), l1) != 0 || eff2.out.messages.size() != eff_.out.messages.size())
+      report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
+  }
+
+  std::uint32_t label_of(const World& parent, const Action& a) const {
+    if (a.kind == ActionKind::timer) return 0x100u + a.robot;
+    if (a.kind == ActionKind::advance) return 0x200u;
+    std::uint8_t rec[64];
+    const std::size_t len = c_.message_record(parent.net[a.arg], rec, false);
+    return static_cast<std::uint32_t>(XXH3_64bits(rec, len)) | 0x80000000u;
+  }
+
+  // ---- exhaustive search ----------------------------------------------------------------------------
+
+  void explore(detail::Visited::Mode mode, bool graph) {
+    detail::Visited visited(mode);
+    buf_.resize(c_.max_encoded_size() + 16);
+    buf2_.resize(c_.max_encoded_size() + 16);
+    const bool lifo = opt_.search == SearchKind::dfs;
+    // Frontier records: [u32 id][u16 depth][u16 len][bytes]. BFS: two levels; DFS: one stack.
+    std::vector<std::uint8_t> cur, nxt;
+    std::vector<std::size_t> stack_offsets;  // DFS: record starts
+    auto push = [&](std::vector<std::uint8_t>& q, std::uint32_t id, std::uint16_t depth, const std::uint8_t* b,
+                    std::size_t len) {
+      const std::size_t at = q.size();
+      q.resize(at + 8 + len);
+      std::memcpy(q.data() + at, &id, 4);
+      std::memcpy(q.data() + at + 4, &depth, 2);
+      const auto l16 = static_cast<std::uint16_t>(len);
+      std::memcpy(q.data() + at + 6, &l16, 2);
+      std::memcpy(q.data() + at + 8, b, len);
+      if (lifo) stack_offsets.push_back(at);
+    };
+
+    World w0 = c_.initial();
+    const std::size_t len0 = c_.encode(w0, buf_.data());
+    visited.insert(buf_.data(), len0, detail::fingerprint(buf_.data(), len0), 0);
+    parents_.push_back({0, 0});
+    if (graph) busy_.push_back(busy_mask(w0));
+    push(cur, 0, 0, buf_.data(), len0);
+    if (!exclusive_roles(c_.team(), w0)) report(Property::S1, Path{});
+    if (!valid_when_quiet(c_, w0)) report(Property::S2, Path{});
+
+    std::uint64_t lookups = 0;
+    auto last_progress = start_;
+    std::size_t read = 0;
+    World w;
+    bool stopped = false;
+    while (!stopped) {
+      if (lifo) {
+        if (stack_offsets.empty()) break;
+      } else if (read >= cur.size()) {
+        if (nxt.empty()) break;
+        cur.swap(nxt);
+        nxt.clear();
+        read = 0;
+      }
+      std::uint32_t id;
+      std::uint16_t depth, len;
+      const std::uint8_t* rec;
+      std::vector<std::uint8_t> popped;
+      if (lifo) {
+        const std::size_t at = stack_offsets.back();
+        stack_offsets.pop_back();
+        std::memcpy(&len, cur.data() + at + 6, 2);
+        popped.assign(cur.begin() + static_cast<std::ptrdiff_t>(at), cur.begin() + static_cast<std::ptrdiff_t>(at + 8 + len));
+        cur.resize(at);
+        rec = popped.data();
+      } else {
+        rec = cur.data() + read;
+        std::memcpy(&len, rec + 6, 2);
+        read += 8u + len;
+      }
+      std::memcpy(&id, rec, 4);
+      std::memcpy(&depth, rec + 4, 2);
+      c_.decode(rec + 8, w);
+      if (depth > res_.depth) res_.depth = depth;
+      expand(w, id, [&](std::uint16_t index, const Action& a, const World& succ, const StepEffects& eff) {
+        ++res_.transitions;
+        const std::size_t len1 = c_.encode(succ, buf_.data());
+        const std::uint64_t fp = detail::fingerprint(buf_.data(), len1);
+        ++lookups;
+        const auto next_id = static_cast<std::uint32_t>(parents_.size());
+        const auto [sid, inserted] = visited.insert(buf_.data(), len1, fp, next_id);
+        if (inserted) {
+          parents_.push_back({id, index});
+          if (graph) busy_.push_back(busy_mask(succ));
+          push(lifo ? cur : nxt, sid, static_cast<std::uint16_t>(depth + 1), buf_.data(), len1);
+        }
+        if (graph && a.is_protocol_step()) edges_.push_back({id, sid, label_of(w, a), index});
+        check_transition(succ, eff, id, index, inserted);
+      });
+      const std::size_t frontier = lifo ? stack_offsets.size() : (cur.size() - read) / 64 + nxt.size() / 64;
+      (void)frontier;
+      if ((res_.transitions & 0x3FFF) == 0 || parents_.size() % 65536 == 0) {
+        const auto now = std::chrono::steady_clock::now();
+        const std::size_t fbytes = cur.size() + nxt.size();
+        if (fbytes > res_.peak_frontier) res_.peak_frontier = fbytes;
+        if (opt_.progress && now - last_progress >= std::chrono::seconds(1)) {
+          last_progress = now;
+          const double el = std::chrono::duration<double>(now - start_).count();
+          std::fprintf(stderr, "states %zu  rate %.0f/s  frontier %.1f MB  depth %u  elapsed %.0fs\n", parents_.size(),
+                       static_cast<double>(parents_.size()) / el, static_cast<double>(fbytes) / 1e6, depth, el);
+        }
+        if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + parents_.size() * sizeof(detail::Parent) +
+                                             edges_.size() * sizeof(detail::Edge) >
+                                         opt_.max_memory_bytes) {
+          res_.stop_reason = "memory bound reached";
+          stopped = true;
+        }
+      }
+      if (opt_.max_states && parents_.size() >= opt_.max_states) {
+        res_.stop_reason = "state bound reached";
+        stopped = true;
+      }
+    }
+    res_.complete = !stopped;
+    res_.states = parents_.size();
+    res_.visited_bytes = static_cast<double>(visited.memory_bytes());
+    if (mode != detail::Visited::Mode::exact) {
+      // TLC's estimate: each lookup that found a "visited" state could have met a different state with
+      // the same fingerprint with probability states / 2^64.
+      res_.collision_probability = std::min(1.0, static_cast<double>(lookups) * static_cast<double>(res_.states) / 0x1p64);
+    }
+  }
+
+  // ---- random walks -------------------------------------------------------------------------------------
+
+  void random_walks() {
+    SplitMix64 rng(opt_.seed);
+    absl::flat_hash_set<std::uint64_t> seen;
+    buf_.resize(c_.max_encoded_size() + 16);
+    buf2_.resize(c_.max_encoded_size() + 16);
+    Path walk;
+    walk_ = &walk;
+    std::vector<std::pair<std::uint16_t, Action>> options;
+    World w;
+    for (std::uint64_t n = 0; n < opt_.walks; ++n) {
+      w = c_.initial();
+      walk.steps.clear();
+      for (std::uint32_t step = 0; step < opt_.walk_length; ++step) {
+        options.clear();
+        std::uint16_t k = 0;
+        c_.for_each_action(w, [&](const Action& a) { options.push_back({k++, a}); });
+        // Deadlock is judged by expand(); pick among unblocked successors.
+        std::vector<std::pair<std::uint16_t, World>> succs;
+        expand(w, 0, [&](std::uint16_t index, const Action&, const World& s, const StepEffects& eff) {
+          ++res_.transitions;
+          const std::size_t len = c_.encode(s, buf_.data());
+          const bool fresh = seen.insert(detail::fingerprint(buf_.data(), len)).second;
+          check_transition(s, eff, 0, index, true);
+          (void)fresh;
+          World copy;
+          copy.assign(s);
+          succs.push_back({index, copy});
+        });
+        if (succs.empty()) break;
+        const auto& pick = succs[rng.below(succs.size())];
+        walk.steps.push_back(pick.first);
+        w.assign(pick.second);
+        if (walk.steps.size() > res_.depth) res_.depth = walk.steps.size();
+      }
+    }
+    walk_ = nullptr;
+    res_.states = seen.size();
+    res_.complete = false;
+    res_.stop_reason = "random walks never prove a property";
+    res_.visited_bytes = static_cast<double>(seen.capacity() * 9);
+  }
+
+  // ---- liveness ---------------------------------------------------------------------------------------
+
+  // Strongly connected components of the subgraph induced by `in` (Tarjan, iterative).
+  void sccs(const std::vector<std::uint32_t>& verts, const std::vector<std::uint8_t>& in,
+            std::vector<std::vector<std::uint32_t>>& out) {
+    const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+    for (std::uint32_t v : verts) index_[v] = none;
+    std::uint32_t counter = 0;
+    std::vector<std::uint32_t> stack;
+    struct Frame {
+      std::uint32_t v;
+      std::uint64_t e;
+    };
+    std::vector<Frame> call;
+    for (std::uint32_t root : verts) {
+      if (index_[root] != none) continue;
+      call.push_back({root, offsets_[root]});
+      index_[root] = low_[root] = counter++;
+      stack.push_back(root);
+      on_stack_[root] = 1;
+      while (!call.empty()) {
+        Frame& f = call.back();
+        if (f.e < offsets_[f.v + 1]) {
+          const std::uint32_t u = csr_[f.e++].dst;
+          if (!in[u]) continue;
+          if (index_[u] == none) {
+            index_[u] = low_[u] = counter++;
+            stack.push_back(u);
+            on_stack_[u] = 1;
+            call.push_back({u, offsets_[u]});
+          } else if (on_stack_[u]) {
+            low_[f.v] = std::min(low_[f.v], index_[u]);
+          }
+          continue;
+        }
+        const std::uint32_t v = f.v;
+        call.pop_back();
+        if (!call.empty()) low_[call.back().v] = std::min(low_[call.back().v], low_[v]);
+        if (low_[v] == index_[v]) {
+          std::vector<std::uint32_t> comp;
+          std::uint32_t u;
+          do {
+            u = stack.back();
+            stack.pop_back();
+            on_stack_[u] = 0;
+            comp.push_back(u);
+          } while (u != v);
+          out.push_back(std::move(comp));
+        }
+      }
+    }
+  }
+
+  // A fair SCC inside the vertex set: one where every label enabled somewhere in it is also taken
+  // inside it. Returns its vertices, or empty.
+  std::vector<std::uint32_t> find_fair_scc(std::vector<std::uint32_t> verts) {
+    std::vector<std::vector<std::uint32_t>> work;
+    work.push_back(std::move(verts));
+    while (!work.empty()) {
+      std::vector<std::uint32_t> set = std::move(work.back());
+      work.pop_back();
+      for (std::uint32_t v : set) in_[v] = 1;
+      std::vector<std::vector<std::uint32_t>> comps;
+      sccs(set, in_, comps);
+      for (std::uint32_t v : set) in_[v] = 0;
+      for (auto& comp : comps) {
+        for (std::uint32_t v : comp) in_[v] = 1;
+        bool cyclic = comp.size() > 1;
+        absl::flat_hash_set<std::uint32_t> taken, enabled;
+        for (std::uint32_t v : comp)
+          for (std::uint64_t e = offsets_[v]; e < offsets_[v + 1]; ++e) {
+            enabled.insert(csr_[e].label);
+            if (in_[csr_[e].dst]) {
+              taken.insert(csr_[e].label);
+              if (csr_[e].dst == v) cyclic = true;
+            }
+          }
+        if (!cyclic) {
+          for (std::uint32_t v : comp) in_[v] = 0;
+          continue;
+        }
+        bool fair = true;
+        for (std::uint32_t l : enabled)
+          if (!taken.contains(l)) fair = false;
+        if (fair) {
+          for (std::uint32_t v : comp) in_[v] = 0;
+          return comp;
+        }
+        // Drop the states that enable a label the component never takes, and look again.
+        std::vector<std::uint32_t> rest;
+        for (std::uint32_t v : comp) {
+          bool keep = true;
+          for (std::uint64_t e = offsets_[v]; e < offsets_[v + 1] && keep; ++e)
+            if (!taken.contains(csr_[e].label)) keep = false;
+          if (keep) rest.push_back(v);
+        }
+        for (std::uint32_t v : comp) in_[v] = 0;
+        if (!rest.empty() && rest.size() < comp.size()) work.push_back(std::move(rest));
+      }
+    }
+    return {};
+  }
+
+  // The lasso through a fair SCC: the parent path to its earliest-found state, then a shortest cycle
+  // back to it inside the component.
+  Path lasso(const std::vector<std::uint32_t>& comp) {
+    const std::uint32_t entry = *std::min_element(comp.begin(), comp.end());
+    Path p = path_to(entry);
+    p.cycle_start = p.steps.size();
+    for (std::uint32_t v : comp) in_[v] = 1;
+    absl::flat_hash_map<std::uint32_t, std::pair<std::uint32_t, std::uint16_t>> prev;  // v -> (u, action)
+    std::vector<std::uint32_t> queue{entry};
+    bool closed = false;
+    std::uint32_t last = entry;
+    std::uint16_t last_action = 0;
+    for (std::size_t qi = 0; qi < queue.size() && !closed; ++qi) {
+      const std::uint32_t u = queue[qi];
+      for (std::uint64_t e = offsets_[u]; e < offsets_[u + 1]; ++e) {
+        const std::uint32_t v = csr_[e].dst;
+        if (!in_[v]) continue;
+        if (v == entry) {
+          closed = true;
+          last = u;
+          last_action = csr_[e].action;
+          break;
+        }
+        if (prev.contains(v)) continue;
+        prev[v] = {u, csr_[e].action};
+        queue.push_back(v);
+      }
+    }
+    for (std::uint32_t v : comp) in_[v] = 0;
+    std::vector<std::uint16_t> cyc{last_action};
+    for (std::uint32_t v = last; v != entry;) {
+      const auto [u, act] = prev[v];
+      cyc.push_back(act);
+      v = u;
+    }
+    std::reverse(cyc.begin(), cyc.end());
+    p.steps.insert(p.steps.end(), cyc.begin(), cyc.end());
+    return p;
+  }
+
+  void liveness() {
+    const std::size_t n = parents_.size();
+    offsets_.assign(n + 1, 0);
+    for (const auto& e : edges_) ++offsets_[e.src + 1];
+    for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] += offsets_[i];
+    csr_.resize(edges_.size());
+    {
+      std::vector<std::uint64_t> fill(offsets_.begin(), offsets_.end() - 1);
+      for (const auto& e : edges_) csr_[fill[e.src]++] = e;
+    }
+    std::vector<detail::Edge>().swap(edges_);
+    index_.assign(n, 0);
+    low_.assign(n, 0);
+    on_stack_.assign(n, 0);
+    in_.assign(n, 0);
+    // L2: any fair cycle at all.
+    std::vector<std::uint32_t> all;
+    all.reserve(n);
+    for (std::uint32_t v = 0; v < n; ++v)
+      if (offsets_[v + 1] > offsets_[v]) all.push_back(v);
+    const auto comp = find_fair_scc(all);
+    if (!comp.empty()) report(Property::L2, lasso(comp), "a fair run cycles forever without becoming quiet");
+    // L1: a fair cycle on which some robot stays busy. Only inside L2's fair cycles can it exist, but
+    // the refinement differs per robot, so look per robot.
+    for (RobotId r = 0; r < c_.robots() && !comp.empty(); ++r) {
+      std::vector<std::uint32_t> busy;
+      for (std::uint32_t v : all)
+        if (busy_[v] & (1u << r)) busy.push_back(v);
+      const auto c1 = find_fair_scc(busy);
+      if (!c1.empty()) {
+        report(Property::L1, lasso(c1), "robot " + std::to_string(r) + " stays busy forever on a fair cycle");
+        break;
+      }
+    }
+  }
+
+  void finish(bool graph) {
+    if (graph && res_.complete) {
+      res_.edges = edges_.size();
+      liveness();
+    }
+    const bool symmetric = c_.spec().symmetry;
+    for (auto& o : res_.properties) {
+      if (o.verdict == Verdict::violated) continue;
+      const bool live = o.property == Property::L1 || o.property == Property::L2;
+      if (live && !graph) {
+        o.verdict = Verdict::unchecked;
+        o.note = opt_.search == SearchKind::random ? "liveness needs an exhaustive search"
+                 : symmetric                       ? "liveness is not checked on the symmetry-reduced graph"
+                                                   : "liveness check switched off";
+        continue;
+      }
+      if (o.property == Property::sometimes_commit) {
+        if (commit_seen_) {
+          o.witness = commit_path_;
+          o.note = "witnessed";
+        } else {
+          o.verdict = res_.complete ? Verdict::violated : Verdict::incomplete;
+          o.note = "no reachable state commits a swap";
+        }
+        continue;
+      }
+      if (o.property == Property::sometimes_roles_move) {
+        const bool ok = symmetric ? (roles_moved_ & roles_to_move_) != 0 || roles_to_move_ == 0
+                                  : (roles_moved_ & roles_to_move_) == roles_to_move_;
+        if (symmetric) o.note = "under symmetry: some unpinned role (all are interchangeable) changes hands";
+        if (!ok) {
+          o.verdict = res_.complete ? Verdict::violated : Verdict::incomplete;
+          o.note = "some unpinned role never changes hands";
+        }
+        continue;
+      }
+      if (!res_.complete) o.verdict = Verdict::incomplete;
+    }
+    bool any_violation = false, any_incomplete = false;
+    for (const auto& o : res_.properties) {
+      any_violation = any_violation || o.verdict == Verdict::violated;
+      any_incomplete = any_incomplete || o.verdict == Verdict::incomplete;
+    }
+    res_.verdict = any_violation ? Verdict::violated : any_incomplete || !res_.complete ? Verdict::incomplete : Verdict::holds;
+    res_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    res_.states_per_second = res_.seconds > 0 ? static_cast<double>(res_.states) / res_.seconds : 0;
+    res_.bytes_per_state = res_.states ? res_.visited_bytes / static_cast<double>(res_.states) : 0;
+    res_.trace_bytes_per_state = static_cast<double>(sizeof(detail::Parent));
+    res_.peak_memory_bytes = peak_rss_bytes();
+  }
+
+  const Cluster<NodeT>& c_;
+  SearchOptions opt_;
+  SearchResult res_;
+  std::chrono::steady_clock::time_point start_;
+  std::vector<detail::Parent> parents_;
+  std::vector<std::uint16_t> busy_;
+  std::vector<detail::Edge> edges_, csr_;
+  std::vector<std::uint64_t> offsets_;
+  std::vector<std::uint32_t> index_, low_;
+  std::vector<std::uint8_t> on_stack_, in_;
+  std::vector<std::uint8_t> buf_, buf2_;
+  World next_;
+  StepEffects eff_;
+  Path* walk_ = nullptr;
+  bool commit_seen_ = false;
+  Path commit_path_;
+  std::uint32_t roles_moved_ = 0, roles_to_move_ = 0;
+  std::array<RobotId, 256> initial_holder_ = [] {
+    std::array<RobotId, 256> a{};
+    a.fill(kNoRobot);
+    return a;
+  }();
+};
+
+}  // namespace roleswap::model

@@ -1,0 +1,76 @@
+// The properties roleswap-check decides, named as in docs/protocol.md.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "roleswap/model/cluster.hpp"
+
+namespace roleswap::model {
+
+enum class Property : std::uint8_t {
+  S1,                ///< exclusive roles (and pins) in every state
+  S2,                ///< valid (hardened, M = N, no repair pending: complete) assignment when quiet
+  S3,                ///< no stale message acted upon
+  deadlock,          ///< some robot is busy and no protocol step (delivery, timer, time) is possible
+  L1,                ///< every busy robot eventually returns to idle (fair cycles)
+  L2,                ///< every fair run without further faults ends quiet (no livelock)
+  sometimes_commit,  ///< non-triviality: some swap commits
+  sometimes_roles_move,  ///< non-triviality: every unpinned role changes hands at least once
+  determinism,       ///< --check-determinism: re-executing a step gives the same successor
+};
+inline constexpr std::size_t kPropertyCount = 9;
+
+inline const char* to_string(Property p) {
+  switch (p) {
+    case Property::S1: return "S1";
+    case Property::S2: return "S2";
+    case Property::S3: return "S3";
+    case Property::deadlock: return "deadlock";
+    case Property::L1: return "L1";
+    case Property::L2: return "L2";
+    case Property::sometimes_commit: return "sometimes-commit";
+    case Property::sometimes_roles_move: return "sometimes-roles-move";
+    case Property::determinism: return "determinism";
+  }
+  return "?";
+}
+inline const char* describe(Property p) {
+  switch (p) {
+    case Property::S1: return "exclusive roles: no role held by two robots, pinned roles only by their pin";
+    case Property::S2: return "valid assignment when quiet (complete for hardened, M = N, no repair pending)";
+    case Property::S3: return "no stale message acted upon";
+    case Property::deadlock: return "no state where a robot is busy and no delivery or timer can happen";
+    case Property::L1: return "every lock is eventually released (no fair cycle keeping a robot busy)";
+    case Property::L2: return "progress once faults stop (no fair cycle at all: every fair run ends quiet)";
+    case Property::sometimes_commit: return "some swap commits";
+    case Property::sometimes_roles_move: return "every unpinned role changes hands at least once";
+    case Property::determinism: return "re-executing a transition gives the same successor";
+  }
+  return "?";
+}
+
+/// S1 on one state.
+inline bool exclusive_roles(const TeamConfig& cfg, const World& w) {
+  return check_assignment(cfg, w.holdings(), /*require_complete=*/false) == AssignmentError::ok;
+}
+
+/// S2 on one state (vacuously true when the state is not quiet).
+template <class NodeT>
+bool valid_when_quiet(const Cluster<NodeT>& c, const World& w) {
+  if (!Cluster<NodeT>::quiet(w)) return true;
+  const TeamConfig& cfg = c.team();
+  const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots &&
+                        !Cluster<NodeT>::repair_pending(w);
+  return check_assignment(cfg, w.holdings(), complete) == AssignmentError::ok;
+}
+
+/// A robot is busy when it is in any phase but idle (locked, released, initiating, backing off).
+inline std::uint16_t busy_mask(const World& w) {
+  std::uint16_t m = 0;
+  for (RobotId r = 0; r < w.robots; ++r)
+    if (w.node[r].phase != Phase::idle) m = static_cast<std::uint16_t>(m | (1u << r));
+  return m;
+}
+
+}  // namespace roleswap::model

@@ -1,0 +1,344 @@
+// roleswap-check: explores every interleaving of the real protocol code within stated bounds.
+// Exit codes: 0 every property holds, 1 a violation was found, 2 bad arguments, 3 incomplete.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include "roleswap/model/report.hpp"
+
+using namespace roleswap;
+using namespace roleswap::model;
+
+namespace {
+
+constexpr int kExitHolds = 0, kExitViolated = 1, kExitBadArgs = 2, kExitIncomplete = 3;
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, sep))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+long parse_int(const std::string& s, const std::string& what) {
+  std::size_t used = 0;
+  long v = 0;
+  try {
+    v = std::stol(s, &used);
+  } catch (...) {
+    throw std::invalid_argument(what + ": '" + s + "' is not a number");
+  }
+  if (used != s.size()) throw std::invalid_argument(what + ": '" + s + "' is not a number");
+  return v;
+}
+
+json load_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("cannot open '" + path + "'");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw std::invalid_argument("'" + path + "' is not valid JSON: " + e.what());
+  }
+}
+
+bool write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  return static_cast<bool>(out);
+}
+
+std::string html_page(const std::string& title, const std::string& body) {
+  return "<!doctype html><html><head><meta charset='utf-8'><title>" + html_escape(title) +
+         "</title><style>body{font-family:sans-serif} pre{background:#f6f6f6;padding:8px}</style></head><body>\n" + body +
+         "</body></html>\n";
+}
+
+int run_replay_file(const std::string& path) {
+  const json file = load_json_file(path);
+  const ReplayOutcome r = run_replay(file);
+  const std::string wanted = file.value("property", std::string{});
+  std::cout << "replay of " << path << " (" << r.steps << " steps, recorded property " << wanted << ")\n" << r.text;
+  bool reproduced = false;
+  for (const auto& [p, step] : r.violations) {
+    std::cout << "  " << to_string(p) << " violated at step " << step << "\n";
+    if (wanted == to_string(p)) reproduced = true;
+  }
+  if (wanted == "sometimes-commit" || wanted == "sometimes-roles-move")
+    std::cout << "  (non-triviality failures have no trace to replay)\n";
+  std::cout << (reproduced ? "reproduced: " : "NOT reproduced: ") << wanted << "\n";
+  return reproduced ? kExitViolated : kExitHolds;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"roleswap-check: exhaustive interleaving explorer (explicit-state model checker) over the real roleswap protocol code"};
+  std::string variant = "hardened", pinned, initiators = "all", timing = "async", search = "bfs";
+  std::string json_out, trace_out, config_file, replay_file;
+  int robots = 4, roles = 0, attempts = 1, drops = 0, dups = 0, crashes = 0, partitions = 0, capacity = 4;
+  int max_delay = 1, drift = 0;
+  long long quantum_us = 50'000;
+  bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false;
+  bool no_repair = false;
+  std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
+  std::uint32_t walk_length = 400;
+
+  app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback")->capture_default_str();
+  app.add_option("--robots", robots, "team size N (2..15)")->capture_default_str();
+  app.add_option("--roles", roles, "number of roles M (1..N; default N)");
+  app.add_option("--pinned", pinned, "pins, e.g. 0=0,2=3 (role R only ever held by robot I)");
+  app.add_option("--initiators", initiators, "all | I,J,... (robots that may initiate swaps)")->capture_default_str();
+  app.add_option("--attempts", attempts, "swaps each initiator may start")->capture_default_str();
+  app.add_option("--drop", drops, "messages the network may lose")->capture_default_str();
+  app.add_option("--dup", dups, "messages the network may duplicate")->capture_default_str();
+  app.add_option("--crash", crashes, "crash-restarts")->capture_default_str();
+  app.add_option("--partitions", partitions, "isolations (every message to/from one robot lost at once)")->capture_default_str();
+  app.add_flag("--fifo", fifo, "per-link FIFO delivery");
+  app.add_option("--timing", timing, "async | ordered-timers | bounded")->capture_default_str();
+  app.add_option("--search", search, "bfs | dfs | random")->capture_default_str();
+  app.add_flag("--symmetry", symmetry, "reduce by permutations of unpinned roles");
+  app.add_option("--max-states", max_states, "stop (incomplete) after this many states; 0 = no bound");
+  app.add_option("--max-memory-mb", max_memory_mb, "stop (incomplete) beyond this much search memory; 0 = no bound");
+  app.add_option("--json", json_out, "write the JSON report to FILE, or - for stdout");
+  app.add_option("--trace-out", trace_out, "write traces to FILE (text), FILE.html (sequence charts), FILE.<property>.replay.json");
+  app.add_option("--config", config_file, "team and bounds from a JSON file (fields as in the report's config); flags given too override it");
+  app.add_option("--replay", replay_file, "re-execute a replay file and report the violation it shows");
+  app.add_flag("--exact", exact, "store whole states instead of fingerprints");
+  app.add_flag("--no-liveness", no_liveness, "skip L1/L2 (saves the graph's memory)");
+  app.add_flag("--check-determinism", determinism, "re-execute every transition and compare");
+  app.add_option("--seed", seed, "seed of --search random")->capture_default_str();
+  app.add_option("--walks", walks, "random walks")->capture_default_str();
+  app.add_option("--walk-length", walk_length, "steps per random walk")->capture_default_str();
+  app.add_option("--channel-capacity", capacity, "messages in flight per directed link (a step that would exceed it waits)")->capture_default_str();
+  app.add_option("--quantum-us", quantum_us, "bounded timing: one time step")->capture_default_str();
+  app.add_option("--max-delay", max_delay, "bounded timing: quanta a message may be in flight")->capture_default_str();
+  app.add_option("--drift", drift, "bounded timing: quanta a robot's clock may run ahead")->capture_default_str();
+  app.add_flag("--no-repair", no_repair, "hardened: switch off automatic repair of a missing role");
+  app.add_flag("--progress", progress, "a progress line on stderr every second");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return kExitHolds;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "roleswap-check: " << e.what() << "\n(run with --help for usage)\n";
+    return kExitBadArgs;
+  }
+
+  if (!replay_file.empty()) {
+    try {
+      return run_replay_file(replay_file);
+    } catch (const std::exception& e) {
+      std::cerr << "roleswap-check: " << e.what() << "\n";
+      return kExitBadArgs;
+    }
+  }
+
+  ClusterSpec spec;
+  SearchOptions opt;
+  try {
+    auto given = [&](const char* name) { return app.count(name) > 0; };
+    if (!config_file.empty()) spec = spec_from_json(load_json_file(config_file));
+    TeamConfig& t = spec.team;
+    Bounds& b = spec.bounds;
+    auto range = [](long v, long lo, long hi, const char* what) {
+      if (v < lo || v > hi)
+        throw std::invalid_argument(std::string(what) + " must be between " + std::to_string(lo) + " and " + std::to_string(hi));
+      return v;
+    };
+    if (given("--variant") || config_file.empty()) t.variant = variant_from(variant);
+    if (given("--robots") || config_file.empty()) {
+      t.robots = static_cast<std::uint8_t>(range(robots, 2, 15, "--robots"));
+      t.roles = t.robots;
+      t.initial = TeamConfig::identity_assignment(t.roles);
+      t.pinned_robot = TeamConfig::filled(kNoRobot);
+    }
+    if (given("--roles")) {
+      t.roles = static_cast<std::uint8_t>(range(roles, 1, t.robots, "--roles"));
+      t.initial = TeamConfig::identity_assignment(t.roles);
+    }
+    if (given("--pinned")) {
+      t.pinned_robot = TeamConfig::filled(kNoRobot);
+      for (const std::string& item : split(pinned, ',')) {
+        const auto eq = item.find('=');
+        if (eq == std::string::npos) throw std::invalid_argument("--pinned: expected R=I, got '" + item + "'");
+        const long role = range(parse_int(item.substr(0, eq), "--pinned"), 0, t.roles - 1, "--pinned role");
+        const long robot = range(parse_int(item.substr(eq + 1), "--pinned"), 0, t.robots - 1, "--pinned robot");
+        t.pinned_robot[static_cast<std::size_t>(role)] = static_cast<RobotId>(robot);
+      }
+      // Start from an assignment that respects the pins: each pinned role with its robot.
+      Assignment a;
+      std::vector<bool> used(t.roles, false);
+      for (RoleId role = 0; role < t.roles; ++role)
+        if (t.pinned_robot[role] != kNoRobot) {
+          if (a[t.pinned_robot[role]] != kNoRole) throw std::invalid_argument("--pinned: a robot pinned to two roles");
+          a[t.pinned_robot[role]] = role;
+          used[role] = true;
+        }
+      RoleId next = 0;
+      for (RobotId r = 0; r < t.robots; ++r) {
+        if (a[r] != kNoRole) continue;
+        while (next < t.roles && used[next]) ++next;
+        if (next < t.roles) {
+          a[r] = next;
+          used[next] = true;
+        }
+      }
+      t.initial = a;
+    }
+    if (given("--initiators") || config_file.empty()) {
+      if (initiators == "all") {
+        b.initiators = (1u << t.robots) - 1u;
+      } else {
+        b.initiators = 0;
+        for (const std::string& item : split(initiators, ','))
+          b.initiators |= 1u << range(parse_int(item, "--initiators"), 0, t.robots - 1, "--initiators");
+        if (b.initiators == 0) throw std::invalid_argument("--initiators: empty list");
+      }
+    }
+    if (given("--attempts") || config_file.empty()) b.attempts = static_cast<std::uint8_t>(range(attempts, 0, 20, "--attempts"));
+    if (given("--drop") || config_file.empty()) b.drops = static_cast<std::uint8_t>(range(drops, 0, 50, "--drop"));
+    if (given("--dup") || config_file.empty()) b.dups = static_cast<std::uint8_t>(range(dups, 0, 50, "--dup"));
+    if (given("--crash") || config_file.empty()) b.crashes = static_cast<std::uint8_t>(range(crashes, 0, 20, "--crash"));
+    if (given("--partitions") || config_file.empty())
+      b.partitions = static_cast<std::uint8_t>(range(partitions, 0, 20, "--partitions"));
+    if (given("--fifo")) b.fifo = fifo;
+    if (given("--timing") || config_file.empty()) b.timing = timing_from(timing);
+    if (given("--channel-capacity") || config_file.empty())
+      b.channel_capacity = static_cast<std::uint8_t>(range(capacity, 1, 40, "--channel-capacity"));
+    if (given("--quantum-us")) b.quantum_us = range(quantum_us, 1, 1'000'000'000, "--quantum-us");
+    if (given("--max-delay")) b.max_delay = static_cast<std::uint8_t>(range(max_delay, 1, 100, "--max-delay"));
+    if (given("--drift")) b.drift = static_cast<std::uint8_t>(range(drift, 0, 100, "--drift"));
+    if (given("--no-repair")) t.timing.auto_repair = false;
+    if (given("--symmetry")) spec.symmetry = symmetry;
+    if (spec.symmetry && t.variant == Variant::hardened && b.crashes > 0 && t.timing.auto_repair)
+      throw std::invalid_argument("--symmetry is unsound for the hardened variant with crashes: its repair plan hands "
+                                  "free roles out in id order, so roles are not interchangeable");
+    if (search == "bfs") opt.search = SearchKind::bfs;
+    else if (search == "dfs") opt.search = SearchKind::dfs;
+    else if (search == "random") opt.search = SearchKind::random;
+    else throw std::invalid_argument("unknown --search '" + search + "' (bfs, dfs, random)");
+    opt.exact = exact;
+    opt.liveness = !no_liveness;
+    opt.check_determinism = determinism;
+    opt.max_states = max_states;
+    opt.max_memory_bytes = max_memory_mb * 1024ull * 1024ull;
+    opt.seed = seed;
+    opt.walks = walks;
+    opt.walk_length = walk_length;
+    opt.progress = progress;
+    const std::string err = check_spec(spec);
+    if (!err.empty()) throw std::invalid_argument(err);
+  } catch (const std::exception& e) {
+    std::cerr << "roleswap-check: " << e.what() << "\n";
+    return kExitBadArgs;
+  }
+
+  const Cluster<Node> cluster(spec);
+  Checker<Node> checker(cluster, opt);
+  const SearchResult res = checker.run();
+
+  // ---- report ----
+  const TeamConfig& t = spec.team;
+  const Bounds& b = spec.bounds;
+  std::ostringstream human;
+  human << "roleswap-check  variant " << to_string(t.variant) << "  robots " << int{t.robots} << "  roles " << int{t.roles}
+        << "  timing " << to_string(b.timing) << "  search " << to_string(opt.search) << (spec.symmetry ? " +symmetry" : "")
+        << (opt.exact ? " exact" : " fingerprints") << "\n  bounds: attempts " << int{b.attempts} << "  drop " << int{b.drops}
+        << "  dup " << int{b.dups} << "  crash " << int{b.crashes} << "  partitions " << int{b.partitions}
+        << (b.fifo ? "  fifo" : "") << "  channel capacity " << int{b.channel_capacity} << "  proposals " << cluster.proposals().size()
+        << "\n";
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "  %llu states, %llu transitions, depth %llu, %.2f s, %.0f states/s, %.1f bytes/state (visited set), "
+                "peak RSS %.1f MB, collision probability %.2g%s\n",
+                static_cast<unsigned long long>(res.states), static_cast<unsigned long long>(res.transitions),
+                static_cast<unsigned long long>(res.depth), res.seconds, res.states_per_second, res.bytes_per_state,
+                static_cast<double>(res.peak_memory_bytes) / 1e6, res.collision_probability,
+                res.complete ? "" : ("  [" + res.stop_reason + "]").c_str());
+  human << line;
+  if (res.blocked) human << "  " << res.blocked << " steps waited on a full link (channel capacity bound)\n";
+
+  json report = spec_json(spec);
+  report.erase("proposals");
+  report["proposals"] = cluster.proposals().size();
+  report["search"] = to_string(opt.search);
+  report["exact"] = opt.exact;
+  report["max_states"] = opt.max_states;
+  report["verdict"] = to_string(res.verdict);
+  report["complete"] = res.complete;
+  report["states"] = res.states;
+  report["transitions"] = res.transitions;
+  report["blocked_steps"] = res.blocked;
+  report["depth"] = res.depth;
+  report["seconds"] = res.seconds;
+  report["states_per_second"] = res.states_per_second;
+  report["bytes_per_state"] = res.bytes_per_state;
+  report["trace_bytes_per_state"] = res.trace_bytes_per_state;
+  report["peak_memory_bytes"] = res.peak_memory_bytes;
+  report["collision_probability"] = res.collision_probability;
+  if (!res.stop_reason.empty()) report["stop_reason"] = res.stop_reason;
+  json props = json::object();
+  json violations = json::array();
+  std::string text_traces, html_body;
+  for (const PropertyOutcome& o : res.properties) {
+    props[to_string(o.property)] = to_string(o.verdict);
+    std::snprintf(line, sizeof line, "  %-22s %-10s %s\n", to_string(o.property), to_string(o.verdict), o.note.c_str());
+    human << line;
+    if (o.verdict != Verdict::violated) continue;
+    json v = {{"property", to_string(o.property)}, {"description", describe(o.property)}, {"note", o.note}};
+    if (o.witness) {
+      const auto trace = make_trace(cluster, *o.witness);
+      v["trace_length"] = o.witness->steps.size();
+      v["trace"] = trace_json(cluster, trace);
+      if (o.witness->cycle_start != SIZE_MAX) v["cycle_start"] = o.witness->cycle_start;
+      const std::string title = std::string(to_string(o.property)) + " violated (" + describe(o.property) + "): " +
+                                std::to_string(o.witness->steps.size()) + " steps";
+      const std::string text = trace_text(cluster, trace);
+      text_traces += "== " + title + "\n" + text + "\n";
+      html_body += "<h2>" + html_escape(title) + "</h2>\n" + msc_svg(cluster, trace, title) + "<pre>" + html_escape(text) + "</pre>\n";
+      if (!trace_out.empty()) {
+        const std::string rp = trace_out + "." + to_string(o.property) + ".replay.json";
+        if (write_file(rp, replay_json(cluster, trace, o.property).dump(1) + "\n")) v["replay"] = rp;
+      }
+    } else {
+      v["trace_length"] = 0;
+      v["trace"] = json::array();
+    }
+    violations.push_back(v);
+  }
+  report["properties"] = props;
+  report["violations"] = violations;
+  if (!text_traces.empty()) human << "\n" << text_traces;
+  if (!trace_out.empty()) {
+    if (!write_file(trace_out, text_traces.empty() ? "no violation\n" : text_traces) ||
+        !write_file(trace_out + ".html", html_page("roleswap-check traces", html_body.empty() ? "<p>no violation</p>" : html_body))) {
+      std::cerr << "roleswap-check: cannot write '" << trace_out << "'\n";
+      return kExitBadArgs;
+    }
+  }
+  human << "verdict: " << to_string(res.verdict) << "\n";
+  if (json_out == "-") {
+    std::cerr << human.str();
+    std::cout << report.dump(2) << "\n";
+  } else {
+    std::cout << human.str();
+    if (!json_out.empty() && !write_file(json_out, report.dump(2) + "\n")) {
+      std::cerr << "roleswap-check: cannot write '" << json_out << "'\n";
+      return kExitBadArgs;
+    }
+  }
+  switch (res.verdict) {
+    case Verdict::holds: return kExitHolds;
+    case Verdict::violated: return kExitViolated;
+    default: return kExitIncomplete;
+  }
+}
