@@ -87,14 +87,17 @@ int main(int argc, char** argv) {
   long long quantum_us = 50'000;
   bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false;
   bool no_repair = false;
+  int resends = -1, retries = -1;
+  std::string proposals = "all";
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
   std::uint32_t walk_length = 400;
 
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback")->capture_default_str();
   app.add_option("--robots", robots, "team size N (2..15)")->capture_default_str();
   app.add_option("--roles", roles, "number of roles M (1..N; default N)");
-  app.add_option("--pinned", pinned, "pins, e.g. 0=0,2=3 (role R only ever held by robot I)");
-  app.add_option("--initiators", initiators, "all | I,J,... (robots that may initiate swaps)")->capture_default_str();
+  std::vector<std::string> pinned_items, initiator_items;
+  app.add_option("--pinned", pinned_items, "pins, e.g. 0=0,2=3 (role R only ever held by robot I)")->delimiter(',');
+  app.add_option("--initiators", initiator_items, "all | I,J,... (robots that may initiate swaps; default all)")->delimiter(',');
   app.add_option("--attempts", attempts, "swaps each initiator may start")->capture_default_str();
   app.add_option("--drop", drops, "messages the network may lose")->capture_default_str();
   app.add_option("--dup", dups, "messages the network may duplicate")->capture_default_str();
@@ -120,11 +123,19 @@ int main(int argc, char** argv) {
   app.add_option("--quantum-us", quantum_us, "bounded timing: one time step")->capture_default_str();
   app.add_option("--max-delay", max_delay, "bounded timing: quanta a message may be in flight")->capture_default_str();
   app.add_option("--drift", drift, "bounded timing: quanta a robot's clock may run ahead")->capture_default_str();
+  app.add_option("--resends", resends, "protocol timing: max_resends of SWAP/outcome (default: the core's 3)");
+  app.add_option("--retries", retries, "protocol timing: lock_retries after an aborted lock phase (default: the core's 2)");
+  app.add_option("--proposals", proposals, "all (every valid assignment) | changing (all but the initial one)")->capture_default_str();
   app.add_flag("--no-repair", no_repair, "hardened: switch off automatic repair of a missing role");
   app.add_flag("--progress", progress, "a progress line on stderr every second");
 
   try {
     app.parse(argc, argv);
+    for (const auto& item : pinned_items) pinned += (pinned.empty() ? "" : ",") + item;
+    if (!initiator_items.empty()) {
+      initiators.clear();
+      for (const auto& item : initiator_items) initiators += (initiators.empty() ? "" : ",") + item;
+    }
   } catch (const CLI::CallForHelp&) {
     std::cout << app.help();
     return kExitHolds;
@@ -218,6 +229,19 @@ int main(int argc, char** argv) {
     if (given("--max-delay")) b.max_delay = static_cast<std::uint8_t>(range(max_delay, 1, 100, "--max-delay"));
     if (given("--drift")) b.drift = static_cast<std::uint8_t>(range(drift, 0, 100, "--drift"));
     if (given("--no-repair")) t.timing.auto_repair = false;
+    if (given("--resends")) t.timing.max_resends = static_cast<std::uint8_t>(range(resends, 0, 20, "--resends"));
+    if (given("--retries")) t.timing.lock_retries = static_cast<std::uint8_t>(range(retries, 0, 20, "--retries"));
+    if (given("--proposals")) {
+      if (proposals == "all") {
+        spec.proposals.clear();
+      } else if (proposals == "changing") {
+        spec.proposals.clear();
+        for (const Assignment& a : all_assignments(t))
+          if (a != t.initial) spec.proposals.push_back(a);
+      } else {
+        throw std::invalid_argument("unknown --proposals '" + proposals + "' (all, changing)");
+      }
+    }
     if (given("--symmetry")) spec.symmetry = symmetry;
     if (spec.symmetry && t.variant == Variant::hardened && b.crashes > 0 && t.timing.auto_repair)
       throw std::invalid_argument("--symmetry is unsound for the hardened variant with crashes: its repair plan hands "

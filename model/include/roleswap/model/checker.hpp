@@ -363,9 +363,12 @@ class Checker {
     // Frontier records: [u32 id][u16 depth][u16 len][bytes]. BFS: two levels; DFS: one stack.
     std::vector<std::uint8_t> cur, nxt;
     std::vector<std::size_t> stack_offsets;  // DFS: record starts
+    cur.reserve(1 << 20);
+    nxt.reserve(1 << 20);
     auto push = [&](std::vector<std::uint8_t>& q, std::uint32_t id, std::uint16_t depth, const std::uint8_t* b,
                     std::size_t len) {
       const std::size_t at = q.size();
+      if (q.capacity() < at + 8 + len) q.reserve(q.capacity() * 2 + 8 + len);
       q.resize(at + 8 + len);
       std::memcpy(q.data() + at, &id, 4);
       std::memcpy(q.data() + at + 4, &depth, 2);

@@ -434,8 +434,12 @@ class Cluster {
       i = get_attempt(in, i, s.attempt);
       i = get_attempt(in, i, s.last_decided);
       s.seq = in[i++];
-      s.rng = get32(in + i);
-      i += 4;
+      if (spec_.bounds.timing == TimingModel::bounded) {
+        s.rng = get32(in + i);
+        i += 4;
+      } else {
+        s.rng = 1;
+      }
       s.incarnation = in[i++];
       s.acks = static_cast<std::uint16_t>(in[i] | (in[i + 1] << 8));
       i += 2;
@@ -644,6 +648,31 @@ class Cluster {
   // order-preserving map that keeps 0 and shrinks every gap of two or more to exactly two preserves
   // every comparison the code makes now and after one increment (one step adds at most one).
   void rename_lamport(World& w) const {
+    {
+      // Fast path: every value below 64 and no gap of more than two: already canonical.
+      std::uint64_t bits = 1, big = 0;
+      auto see = [&](std::uint32_t v) {
+        big |= v >> 6;
+        bits |= std::uint64_t{1} << (v & 63);
+      };
+      for (RobotId r = 0; r < n_; ++r) {
+        see(w.node[r].attempt.seq);
+        see(w.node[r].last_decided.seq);
+        see(w.node[r].seq);
+        see(w.durable[r].promised.seq);
+        see(w.durable[r].last_decided.seq);
+      }
+      for (std::size_t i = 0; i < w.nmsg; ++i) {
+        see(w.net[i].msg.attempt.seq);
+        see(w.net[i].msg.hint_seq);
+      }
+      if (big == 0) {
+        const int top = 63 - __builtin_clzll(bits);
+        const std::uint64_t below = top >= 63 ? ~0ull : (std::uint64_t{1} << (top + 1)) - 1;
+        const std::uint64_t holes = ~bits & below;
+        if ((holes & (holes >> 1)) == 0) return;  // no two missing values in a row
+      }
+    }
     std::uint32_t vals[4 * kMaxRobots + 4 * kMaxRobots + 2 * kMaxInFlight + 1];
     std::size_t nv = 0;
     vals[nv++] = 0;
@@ -724,19 +753,23 @@ class Cluster {
     }
     bool ordered = true;
     for (std::size_t i = 0; i < w.nmsg; ++i) ordered = ordered && idx[i] == i;
-    std::array<InFlight, kMaxInFlight> tmp;
+    bool duplicates = false;
+    for (std::size_t i = 1; i < w.nmsg && !duplicates; ++i)
+      duplicates = std::memcmp(rec[idx[i]], rec[idx[i - 1]], len) == 0;
+    if (ordered && !duplicates) return;
+    // Permute (and merge) through raw storage: default-constructing a World-sized array per step costs.
+    alignas(InFlight) unsigned char raw[kMaxInFlight * sizeof(InFlight)];
+    auto* tmp = reinterpret_cast<InFlight*>(raw);
     std::size_t out = 0;
     for (std::size_t i = 0; i < w.nmsg; ++i) {
       const InFlight& f = w.net[idx[i]];
       if (out > 0 && std::memcmp(rec[idx[i]], rec[idx[i - 1]], len) == 0) {
         tmp[out - 1].count = static_cast<std::uint8_t>(tmp[out - 1].count + f.count);
-        ordered = false;
         continue;
       }
-      tmp[out++] = f;
+      std::memcpy(static_cast<void*>(&tmp[out++]), &f, sizeof(InFlight));
     }
-    if (ordered) return;
-    std::copy_n(tmp.begin(), out, w.net.begin());
+    std::memcpy(static_cast<void*>(w.net.data()), tmp, out * sizeof(InFlight));
     w.nmsg = static_cast<std::uint8_t>(out);
   }
 
@@ -814,7 +847,8 @@ class Cluster {
       i = put_attempt(out, i, s.attempt);
       i = put_attempt(out, i, s.last_decided);
       out[i++] = lo8(s.seq);
-      for (int b = 0; b < 4; ++b) out[i++] = static_cast<std::uint8_t>(s.rng >> (8 * b));
+      if (bounded)
+        for (int b = 0; b < 4; ++b) out[i++] = static_cast<std::uint8_t>(s.rng >> (8 * b));
       out[i++] = lo8(s.incarnation);
       out[i++] = static_cast<std::uint8_t>(s.acks);
       out[i++] = static_cast<std::uint8_t>(s.acks >> 8);
