@@ -169,7 +169,9 @@ TEST(ModelModes, SymmetryAgreesWithUnreduced) {
       if (verdict_of(reduced, p) == Verdict::violated) {
         const Cluster<Node> c(sym);
         const auto run = Checker<Node>::replay(c, *reduced.find(p)->witness);
-        if (p == Property::S1) EXPECT_FALSE(exclusive_roles(c.team(), run.worlds.back()));
+        if (p == Property::S1) {
+          EXPECT_FALSE(exclusive_roles(c.team(), run.worlds.back()));
+        }
       }
   }
 }
