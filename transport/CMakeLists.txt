@@ -1,0 +1,29 @@
+# roleswap::transport: the protocol core on Cyclone DDS (C API, 0.10), plus the robot and monitor programs.
+enable_language(C)  # the IDL compiler generates C
+find_package(CycloneDDS REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+# The IDL types, generated once and compiled into one library (compiling the generated sources into
+# several targets would compile them again for each). idlc_generate makes an INTERFACE library whose
+# sources propagate to every consumer, so it is linked PRIVATE here and only its headers go public.
+idlc_generate(TARGET roleswap_transport_idl_gen FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/roleswap_msgs.idl)
+add_library(roleswap_transport_types STATIC)
+target_link_libraries(roleswap_transport_types PRIVATE roleswap_transport_idl_gen PUBLIC CycloneDDS::ddsc)
+target_include_directories(roleswap_transport_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+set_target_properties(roleswap_transport_types PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE C)
+
+add_library(roleswap_transport
+  src/dds.cpp src/names.cpp src/codec.cpp src/team.cpp src/driver.cpp src/monitor.cpp src/cli.cpp)
+add_library(roleswap::transport ALIAS roleswap_transport)
+target_include_directories(roleswap_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(roleswap_transport
+  PUBLIC roleswap::protocol roleswap_transport_types CycloneDDS::ddsc nlohmann_json::nlohmann_json)
+roleswap_warnings(roleswap_transport)
+
+add_executable(roleswap-robot tools/robot_main.cpp)
+target_link_libraries(roleswap-robot PRIVATE roleswap::transport)
+roleswap_warnings(roleswap-robot)
+
+add_executable(roleswap-monitor tools/monitor_main.cpp)
+target_link_libraries(roleswap-monitor PRIVATE roleswap::transport)
+roleswap_warnings(roleswap-monitor)

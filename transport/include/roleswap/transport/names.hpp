@@ -1,0 +1,33 @@
+// Where roleswap lives on DDS: the configuration every participant is created with, topic names,
+// and the per-team partition.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace roleswap::transport {
+
+/// The loopback configuration (127.0.0.1, no multicast, unicast discovery): the default of every
+/// roleswap program, test and benchmark. Identical to config/cyclonedds-loopback.xml.
+std::string loopback_config();
+
+/// The configuration to hand to dds_create_domain: `spec` when given (an XML string starting with
+/// '<', or a file path, optionally prefixed with file://, whose content is read), else
+/// loopback_config(). Throws std::runtime_error for an unreadable file.
+std::string resolve_config(const std::string& spec);
+
+/// One DDS partition per team: two teams on one domain never match each other's readers.
+std::string team_partition(std::uint16_t team);
+
+inline constexpr const char* kProtocolTopic = "roleswap_protocol";
+inline constexpr const char* kRoleTopic = "roleswap_roles";
+inline constexpr const char* kPositionTopic = "roleswap_position";
+inline constexpr const char* kHaveBallTopic = "roleswap_have_ball";
+inline constexpr const char* kGoalieTopic = "roleswap_goalie";
+inline constexpr const char* kPingTopic = "roleswap_ping";
+inline constexpr const char* kPongTopic = "roleswap_pong";
+
+/// Domain ids above about 230 overflow the UDP port range (7400 + 250 * id + ...).
+inline constexpr std::uint32_t kMaxDomainId = 230;
+
+}  // namespace roleswap::transport

@@ -1,0 +1,480 @@
+#include "roleswap/transport/driver.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "roleswap/transport/dds.hpp"
+#include "roleswap/transport/names.hpp"
+#include "roleswap/transport/qos.hpp"
+#include "roleswap/transport/team.hpp"
+
+namespace roleswap::transport {
+
+TimeUs monotonic_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
+}
+
+long max_rss_kb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+Percentiles percentiles(std::vector<TimeUs> v) {
+  Percentiles p;
+  p.count = v.size();
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  auto rank = [&](double q) {
+    auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+  };
+  p.median = rank(0.5);
+  p.p99 = rank(0.99);
+  p.max = v.back();
+  return p;
+}
+
+namespace {
+
+// Filter run by Cyclone on delivery: a robot's reader only ever holds samples addressed to it, so
+// replies to another initiator never wake it.
+bool addressed_to(const void* sample, void* arg) {
+  const auto* s = static_cast<const ProtocolSample*>(sample);
+  const auto self = static_cast<RobotId>(reinterpret_cast<std::uintptr_t>(arg));
+  return (s->to_mask & robot_bit(self)) != 0;
+}
+
+constexpr dds_attach_t kTokenProtocol = 1;
+constexpr dds_attach_t kTokenStop = 2;
+constexpr dds_attach_t kTokenMatched = 3;
+constexpr dds_attach_t kTokenRoles = 4;
+
+}  // namespace
+
+struct Driver::Impl {
+  DriverOptions opt;
+  TeamConfig cfg;  // the node points here: must outlive it
+  SplitMix64 rng;
+  Chaos chaos;
+  std::optional<DurableFile> durable_file;
+  bool restored_flag = false;  // before `node`: make_node sets it
+  Node node;
+  Output out;
+  DriverStats stats;
+
+  // DDS, parents first (deleted in reverse order).
+  dds::Participant participant;
+  dds::Entity publisher, subscriber;
+  dds::Entity protocol_topic_w, protocol_topic_r, role_topic, position_topic;
+  dds::Entity protocol_writer, protocol_reader, role_writer, role_reader, position_writer;
+  dds::Entity protocol_condition, role_condition;
+  dds::GuardCondition stop_condition;
+  dds::WaitSet waitset;
+
+  // Start-up: every teammate matched on the protocol topic both ways and heard on the role topic.
+  bool ready = false;
+  std::uint16_t heard = 0;
+  TimeUs started_us = 0;
+  TimeUs ready_at_us = kNever;
+  TimeUs next_initiate_us = kNever;
+  TimeUs next_position_us = kNever;
+
+  // The user swap in flight (initiated here), for latency and outcome counting.
+  bool user_swap = false;
+  bool user_committed = false;
+  Attempt user_attempt{};
+  TimeUs user_started_us = 0;
+  Assignment known{};  // the last assignment this robot knows was decided
+
+  RoleId announced_role = 0xFE;  // nothing announced yet
+  std::uint32_t announce_counter = 0;
+  std::vector<Message> due;
+
+  static Node make_node(const DriverOptions& o, const TeamConfig& cfg, std::optional<DurableFile>& file,
+                        bool& restored) {
+    restored = false;
+    if (o.state_dir) {
+      std::filesystem::create_directories(*o.state_dir);
+      file.emplace(*o.state_dir, cfg.team_id, o.self, o.fsync);
+      if (auto d = file->load()) {
+        restored = true;
+        return Node::restarted(cfg, o.self, *d, o.seed, monotonic_us());
+      }
+    }
+    if (o.rejoin) {
+      restored = true;
+      return Node::restarted(cfg, o.self, Durable{}, o.seed, monotonic_us());
+    }
+    return Node(cfg, o.self, o.seed);
+  }
+
+  explicit Impl(DriverOptions o)
+      : opt(std::move(o)), cfg(validated(opt)), rng(opt.seed ^ 0xD1B54A32D192ED03ull),
+        chaos(opt.chaos, opt.chaos_seed), node(make_node(opt, cfg, durable_file, restored_flag)),
+        participant(opt.domain_id, resolve_config(opt.dds_config)), stop_condition(participant),
+        waitset(participant) {
+    const std::string partition = team_partition(cfg.team_id);
+    publisher = dds::make_publisher(participant, dds::Qos().partition(partition));
+    subscriber = dds::make_subscriber(participant, dds::Qos().partition(partition));
+
+    protocol_topic_w = dds::make_topic(participant, roleswap_dds_ProtocolSample_desc, kProtocolTopic);
+    protocol_topic_r = dds::make_topic(participant, roleswap_dds_ProtocolSample_desc, kProtocolTopic);
+    dds_topic_filter filter{};
+    filter.mode = DDS_TOPIC_FILTER_SAMPLE_ARG;
+    filter.f.sample_arg = &addressed_to;
+    filter.arg = reinterpret_cast<void*>(static_cast<std::uintptr_t>(opt.self));
+    dds::check(dds_set_topic_filter_extended(protocol_topic_r.get(), &filter), "dds_set_topic_filter_extended");
+    protocol_writer = dds::make_writer(publisher, protocol_topic_w, qos::protocol_writer());
+    protocol_reader = dds::make_reader(subscriber, protocol_topic_r, qos::protocol_reader());
+
+    role_topic = dds::make_topic(participant, roleswap_dds_RoleAnnouncement_desc, kRoleTopic);
+    role_writer = dds::make_writer(publisher, role_topic, qos::role_writer());
+    role_reader = dds::make_reader(subscriber, role_topic, qos::role_reader());
+    if (opt.position_period_us > 0) {
+      position_topic = dds::make_topic(participant, roleswap_dds_Position_desc, kPositionTopic);
+      position_writer = dds::make_writer(publisher, position_topic, qos::position_writer());
+    }
+
+    protocol_condition = dds::make_read_condition(protocol_reader);
+    role_condition = dds::make_read_condition(role_reader);
+    waitset.attach(protocol_condition.get(), kTokenProtocol);
+    waitset.attach(role_condition.get(), kTokenRoles);
+    waitset.attach(stop_condition.get(), kTokenStop);
+    // Matching changes wake the waitset too: start-up waits on them instead of polling.
+    dds::check(dds_set_status_mask(protocol_writer.get(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask");
+    dds::check(dds_set_status_mask(protocol_reader.get(), DDS_SUBSCRIPTION_MATCHED_STATUS),
+               "dds_set_status_mask");
+    waitset.attach(protocol_writer.get(), kTokenMatched);
+    waitset.attach(protocol_reader.get(), kTokenMatched);
+
+    known = cfg.initial;
+    // A restarted node has a new incarnation: record it before anything is sent.
+    if (durable_file) persist();
+  }
+
+  static TeamConfig validated(const DriverOptions& o) {
+    if (const char* why = check_config(o.team)) throw std::runtime_error(std::string("team configuration: ") + why);
+    if (o.self >= o.team.robots) throw std::runtime_error("robot id outside the team");
+    if (const char* why = o.chaos.check()) throw std::runtime_error(std::string("chaos: ") + why);
+    if (o.domain_id >= kMaxDomainId) throw std::runtime_error("domain id must be below 230");
+    return o.team;
+  }
+
+  void log(const std::string& line) const {
+    if (opt.log) opt.log(line);
+  }
+
+  void persist() {
+    durable_file->store(node.durable());
+    ++stats.persists;
+  }
+
+  void announce(bool leaving) {
+    Announcement a;
+    a.team = cfg.team_id;
+    a.robot = opt.self;
+    a.incarnation = node.incarnation();
+    a.counter = announce_counter++;
+    a.role = leaving ? kNoRole : node.role();
+    a.robots = cfg.robots;
+    a.attempt = node.attempt();
+    a.leaving = leaving;
+    const auto s = to_sample(a);
+    if (dds_write(role_writer.get(), &s) < 0) ++stats.write_errors;
+    ++stats.announcements;
+    announced_role = a.role;
+  }
+
+  // Everything one core step produced: announce the held role, persist, then send (in that order:
+  // a released role is announced before the ACKSWAP that lets another robot take it, and the
+  // durable state is on disk before any message that depends on it leaves).
+  void handle(TimeUs now) {
+    for (const Event& e : out.events) on_event(e, now);
+    if (node.role() != announced_role) {
+      ++stats.role_changes;
+      log("role " + role_name(announced_role) + " -> " + role_name(node.role()) + " (attempt " +
+          attempt_name(node.attempt()) + ")");
+      announce(false);
+    }
+    if (out.persist && durable_file) persist();
+    for (const Message& m : out.messages) {
+      ++stats.sent;
+      chaos.submit(m, now);
+    }
+    out.clear();
+    flush(now);
+  }
+
+  // Sends what the chaos queue has due; consecutive copies of one message become one sample.
+  void flush(TimeUs now) {
+    due.clear();
+    chaos.take_due(now, due);
+    for (std::size_t i = 0; i < due.size();) {
+      std::uint16_t mask = robot_bit(due[i].to);
+      std::size_t j = i + 1;
+      while (j < due.size() && same_but_receiver(due[i], due[j])) mask |= robot_bit(due[j++].to);
+      const ProtocolSample s = to_sample(due[i], mask, cfg.robots);
+      if (dds_write(protocol_writer.get(), &s) < 0)
+        ++stats.write_errors;
+      else
+        ++stats.samples_written;
+      i = j;
+    }
+  }
+
+  static std::string role_name(RoleId r) {
+    if (r == kNoRole) return "none";
+    if (r == 0xFE) return "(start)";
+    return std::to_string(r);
+  }
+  static std::string attempt_name(const Attempt& a) {
+    if (!a.valid()) return "-";
+    return std::to_string(a.seq) + "." + std::to_string(a.incarnation) + "@" + std::to_string(a.initiator);
+  }
+
+  void end_user_swap(TimeUs now) {
+    user_swap = false;
+    if (opt.back_to_back && ready) next_initiate_us = now;
+  }
+
+  void on_event(const Event& e, TimeUs now) {
+    const bool mine = user_swap && e.attempt == user_attempt;
+    switch (e.kind) {
+      case EventKind::message_rejected:
+        ++stats.refused[to_string(static_cast<Reject>(e.detail))];
+        return;
+      case EventKind::swap_started:
+        if (user_swap && !mine) {  // a retry after back-off: same swap, new attempt number
+          ++stats.retries;
+          user_attempt = e.attempt;
+        } else if (!user_swap) {
+          ++stats.repairs_started;
+          log("repair " + attempt_name(e.attempt) + " started");
+        }
+        return;
+      case EventKind::swap_committed:
+        if (!mine) {
+          if (!user_swap) ++stats.repairs_committed;
+          return;
+        }
+        ++stats.committed;
+        user_committed = true;
+        known = node.state().plan;
+        log("swap " + attempt_name(e.attempt) + " committed");
+        if (cfg.variant != Variant::hardened) {
+          stats.latencies_us.push_back(now - user_started_us);
+          end_user_swap(now);
+        }
+        return;
+      case EventKind::swap_settled:
+        if (!mine) return;
+        if (e.retry && user_committed) {
+          stats.latencies_us.push_back(now - user_started_us);
+        } else if (user_committed) {
+          ++stats.unsettled;  // decided, but not every robot acknowledged (they will ask again)
+          log("swap " + attempt_name(e.attempt) + " settled without every acknowledgement");
+        }
+        end_user_swap(now);
+        return;
+      case EventKind::swap_aborted:
+        if (!mine) return;
+        if (!e.retry) {
+          ++stats.aborted;
+          log("swap " + attempt_name(e.attempt) + " aborted (cause " + std::to_string(e.detail) + ")");
+          end_user_swap(now);
+        }
+        return;
+      case EventKind::swap_rolled_back:
+        if (!mine) return;
+        ++stats.rolled_back;
+        log("swap " + attempt_name(e.attempt) + " rolled back");
+        if (cfg.variant != Variant::hardened) end_user_swap(now);
+        return;
+      default: return;
+    }
+  }
+
+  void take_protocol(TimeUs now) {
+    for (;;) {
+      dds::Taken<ProtocolSample> batch(protocol_reader.get());
+      if (batch.size() == 0) return;
+      for (std::size_t i = 0; i < batch.size(); ++i) {
+        if (!batch.valid(i)) continue;
+        const Decoded d = from_sample(batch[i], cfg, opt.self);
+        if (!d.ok()) {
+          ++stats.rejected[to_string(d.error)];
+          continue;
+        }
+        ++stats.received;
+        if (d.message.type == MsgType::swap) known = d.message.plan;
+        node.receive(d.message, now, out);
+        handle(now);
+      }
+      if (batch.size() < 64) return;
+    }
+  }
+
+  void take_roles() {
+    dds::Taken<RoleAnnouncementSample> batch(role_reader.get());
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (!batch.valid(i)) continue;
+      Announcement a;
+      if (from_sample(batch[i], cfg, a) != AnnouncementError::ok) continue;
+      if (a.robot != opt.self) heard |= robot_bit(a.robot);
+    }
+  }
+
+  void check_ready(TimeUs now) {
+    if (ready) return;
+    const std::uint32_t peers = cfg.robots - 1u;
+    const std::uint16_t others = static_cast<std::uint16_t>(((1u << cfg.robots) - 1u) & ~robot_bit(opt.self));
+    const bool matched = dds::publication_matched(protocol_writer) >= peers &&
+                         dds::subscription_matched(protocol_reader) >= peers && heard == others;
+    if (matched && ready_at_us == kNever) {
+      stats.startup_us = now - started_us;
+      ready_at_us = now + opt.settle_us;  // let the teammates finish matching us too
+      log("every teammate matched after " + std::to_string(stats.startup_us / 1000) + " ms");
+    }
+    const bool timed_out = now - started_us >= opt.peer_wait_us;
+    if (now >= ready_at_us || timed_out) {
+      ready = true;
+      if (ready_at_us == kNever) log("not every teammate matched after the start-up timeout; playing anyway");
+      // Announcements are only needed at start-up: stop waking up for them.
+      role_condition.reset();
+      role_reader.reset();
+      if (opt.initiate_every_us > 0 || opt.back_to_back) next_initiate_us = now + opt.initiate_every_us;
+    }
+  }
+
+  void maybe_initiate(TimeUs now) {
+    if (now < next_initiate_us) return;
+    next_initiate_us = opt.back_to_back ? kNever : now + opt.initiate_every_us;
+    if (user_swap || node.phase() != Phase::idle) {
+      ++stats.initiate_refused;
+      if (opt.back_to_back) next_initiate_us = now + 1000;  // a repair or someone else's attempt
+      return;
+    }
+    const Assignment proposal = random_proposal(cfg, known, rng);
+    const Reject r = node.initiate(proposal, now, out);
+    if (r != Reject::none) {
+      ++stats.initiate_refused;
+      if (opt.back_to_back) next_initiate_us = now + 1000;
+      out.clear();
+      return;
+    }
+    ++stats.attempted;
+    user_swap = true;
+    user_committed = false;
+    user_attempt = node.attempt();
+    user_started_us = now;
+    handle(now);
+  }
+
+  void publish_position(TimeUs now) {
+    if (now < next_position_us) return;
+    next_position_us = now + opt.position_period_us;
+    roleswap_dds_Position p{};
+    p.team = cfg.team_id;
+    p.robot = opt.self;
+    p.time_us = now - started_us;
+    // No localisation here: a robot stack publishes its own; the program shows the topic alive.
+    p.location = {0.5f * static_cast<float>(opt.self), 0.0f, 0.5f * static_cast<float>(opt.self), 0.0f};
+    p.heading = {1.0f, 0.0f, 1.0f, 0.0f};
+    if (dds_write(position_writer.get(), &p) < 0) ++stats.write_errors;
+  }
+
+  void run() {
+    started_us = monotonic_us();
+    const TimeUs end = opt.run_for_us == kNever ? kNever : started_us + opt.run_for_us;
+    if (opt.position_period_us > 0) next_position_us = started_us;
+    log(std::string(restored_flag ? "restarted" : "started") + " as robot " + std::to_string(opt.self) +
+        " of team " + std::to_string(cfg.team_id) + " (" + to_string(cfg.variant) + ", incarnation " +
+        std::to_string(node.incarnation()) + ", role " + role_name(node.role()) + ")");
+    announce(false);
+    for (;;) {
+      TimeUs now = monotonic_us();
+      if (stop_condition.triggered() || now >= end) break;
+      if (role_reader) take_roles();
+      check_ready(now);
+      take_protocol(now);
+      now = monotonic_us();
+      node.tick(now, out);
+      handle(now);
+      if (ready) maybe_initiate(now);
+      if (position_writer) publish_position(now);
+      flush(now);
+
+      TimeUs wake = std::min({node.deadline(), chaos.next_due(), next_initiate_us, end, next_position_us});
+      if (!ready) wake = std::min(wake, ready_at_us == kNever ? started_us + opt.peer_wait_us : ready_at_us);
+      now = monotonic_us();
+      const dds_duration_t timeout = wake == kNever ? DDS_INFINITY : std::max<TimeUs>(0, wake - now) * 1000;
+      if (timeout > 0) waitset.wait(timeout);
+      // Matched-status changes must be read to re-arm their trigger.
+      uint32_t st = 0;
+      dds_take_status(protocol_writer.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
+      dds_take_status(protocol_reader.get(), &st, DDS_SUBSCRIPTION_MATCHED_STATUS);
+    }
+    announce(true);
+    log("stopping");
+  }
+};
+
+Driver::Driver(DriverOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+Driver::~Driver() = default;
+void Driver::run() { impl_->run(); }
+void Driver::request_stop() { impl_->stop_condition.trigger(); }
+const Node& Driver::node() const { return impl_->node; }
+const DriverStats& Driver::stats() const { return impl_->stats; }
+const ChaosStats& Driver::chaos_stats() const { return impl_->chaos.stats(); }
+
+nlohmann::json Driver::report() const {
+  const Impl& d = *impl_;
+  const DriverStats& s = d.stats;
+  const Percentiles p = percentiles(s.latencies_us);
+  const ChaosStats& c = d.chaos.stats();
+  nlohmann::json j;
+  j["robot"] = d.opt.self;
+  j["team"] = d.cfg.team_id;
+  j["robots"] = d.cfg.robots;
+  j["variant"] = to_string(d.cfg.variant);
+  j["seed"] = d.opt.seed;
+  j["domain"] = d.opt.domain_id;
+  j["incarnation"] = d.node.incarnation();
+  j["role"] = d.node.role() == kNoRole ? nlohmann::json(nullptr) : nlohmann::json(d.node.role());
+  j["phase"] = to_string(d.node.phase());
+  j["startup_ms"] = s.startup_us < 0 ? nlohmann::json(nullptr) : nlohmann::json(static_cast<double>(s.startup_us) / 1000.0);
+  j["swaps"] = {{"attempted", s.attempted}, {"committed", s.committed}, {"aborted", s.aborted},
+                {"rolled_back", s.rolled_back}, {"unsettled", s.unsettled}, {"retries", s.retries},
+                {"initiate_refused", s.initiate_refused},
+                {"repairs", {{"started", s.repairs_started}, {"committed", s.repairs_committed}}}};
+  j["messages"] = {{"sent", s.sent}, {"samples_written", s.samples_written}, {"write_errors", s.write_errors},
+                   {"received", s.received}, {"rejected", s.rejected}, {"refused", s.refused}};
+  j["chaos"] = {{"loss", d.opt.chaos.loss}, {"duplicate", d.opt.chaos.duplicate}, {"reorder", d.opt.chaos.reorder},
+                {"delay_us", {d.opt.chaos.delay_min_us, d.opt.chaos.delay_max_us}}, {"seed", d.opt.chaos_seed},
+                {"dropped", c.dropped}, {"duplicated", c.duplicated}, {"reordered", c.reordered},
+                {"delayed", c.delayed}};
+  j["swap_latency_us"] = {{"median", p.median}, {"p99", p.p99}, {"max", p.max}, {"count", p.count}};
+  j["phases"] = d.cfg.variant == Variant::hardened ? 3 : 2;
+  j["role_changes"] = s.role_changes;
+  j["announcements"] = s.announcements;
+  j["persists"] = s.persists;
+  j["cpu_seconds"] = cpu_seconds();
+  j["max_rss_kb"] = max_rss_kb();
+  return j;
+}
+
+}  // namespace roleswap::transport
