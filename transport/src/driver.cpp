@@ -100,6 +100,9 @@ struct Driver::Impl {
   TimeUs user_started_us = 0;
   Assignment known{};  // the last assignment this robot knows was decided
 
+  std::uint64_t swaps_ended = 0;
+  bool finished = false;  // max_swaps reached
+  TimeUs initiate_until_us = kNever;
   RoleId announced_role = 0xFE;  // nothing announced yet
   std::uint32_t announce_counter = 0;
   std::vector<Message> due;
@@ -248,6 +251,12 @@ struct Driver::Impl {
 
   void end_user_swap(TimeUs now) {
     user_swap = false;
+    ++swaps_ended;
+    if (opt.max_swaps > 0 && swaps_ended >= opt.max_swaps) {
+      next_initiate_us = kNever;
+      finished = true;
+      return;
+    }
     if (opt.back_to_back && ready) next_initiate_us = now;
   }
 
@@ -357,11 +366,16 @@ struct Driver::Impl {
       role_condition.reset();
       role_reader.reset();
       if (opt.initiate_every_us > 0 || opt.back_to_back) next_initiate_us = now + opt.initiate_every_us;
+      if (opt.initiate_for_us != kNever) initiate_until_us = now + opt.initiate_for_us;
     }
   }
 
   void maybe_initiate(TimeUs now) {
     if (now < next_initiate_us) return;
+    if (now >= initiate_until_us) {
+      next_initiate_us = kNever;
+      return;
+    }
     next_initiate_us = opt.back_to_back ? kNever : now + opt.initiate_every_us;
     if (user_swap || node.phase() != Phase::idle) {
       ++stats.initiate_refused;
@@ -407,7 +421,7 @@ struct Driver::Impl {
     announce(false);
     for (;;) {
       TimeUs now = monotonic_us();
-      if (stop_condition.triggered() || now >= end) break;
+      if (stop_condition.triggered() || now >= end || finished) break;
       if (role_reader) take_roles();
       check_ready(now);
       take_protocol(now);

@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   std::string variant_name = "hardened", delay = "0", json_path, state_dir, dds_config;
   double initiate_every_ms = 0, seconds = 0, loss = 0, duplicate = 0, reorder = 0;
   double ack_timeout_ms = 100, lock_timeout_ms = 500, wait_peers_ms = 10000, position_hz = 0;
-  std::uint64_t seed = 0, chaos_seed = 0;
+  std::uint64_t seed = 0, chaos_seed = 0, max_swaps = 0;
+  double initiate_for_s = 0;
   bool unpin = false, back_to_back = false, quiet = false, fsync = false, rejoin = false;
   app.add_option("--team", team, "team id (1..65535)")->check(CLI::Range(1, 65535));
   app.add_option("--id", id, "this robot's id (0..robots-1)")->required()->check(CLI::Range(0, 15));
@@ -29,6 +30,9 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id (0..229)")->check(CLI::Range(0, 229));
   app.add_option("--initiate-every", initiate_every_ms, "initiate a swap every MS milliseconds (0: never)")
       ->check(CLI::Range(0.0, 3.6e6));
+  app.add_option("--initiate-for", initiate_for_s, "only initiate during the first S seconds after start-up")
+      ->check(CLI::Range(0.0, 86400.0));
+  app.add_option("--max-swaps", max_swaps, "exit once this many initiated swaps ended (0: no limit)");
   app.add_flag("--back-to-back", back_to_back, "initiate the next swap as soon as the previous one ended");
   app.add_option("--loss", loss, "chaos: probability of dropping an outgoing message")->check(CLI::Range(0.0, 1.0));
   app.add_option("--duplicate", duplicate, "chaos: probability of duplicating one")->check(CLI::Range(0.0, 1.0));
@@ -86,6 +90,8 @@ int main(int argc, char** argv) {
   o.chaos_seed = chaos_seed != 0 ? chaos_seed : o.seed * 0x9E3779B97F4A7C15ull + 1;
   o.initiate_every_us = static_cast<TimeUs>(initiate_every_ms * 1000);
   o.back_to_back = back_to_back;
+  o.initiate_for_us = initiate_for_s > 0 ? static_cast<TimeUs>(initiate_for_s * 1e6) : kNever;
+  o.max_swaps = max_swaps;
   o.run_for_us = seconds > 0 ? static_cast<TimeUs>(seconds * 1e6) : kNever;
   o.peer_wait_us = static_cast<TimeUs>(wait_peers_ms * 1000);
   if (!state_dir.empty()) o.state_dir = state_dir;

@@ -32,6 +32,8 @@ struct DriverOptions {
   std::uint64_t chaos_seed = 0;
   TimeUs initiate_every_us = 0;        ///< initiate a swap this often (0 = never)
   bool back_to_back = false;           ///< initiate the next swap as soon as the previous one ended
+  TimeUs initiate_for_us = kNever;     ///< only initiate during this long after start-up
+  std::uint64_t max_swaps = 0;         ///< stop once this many initiated swaps ended (0 = no limit)
   TimeUs run_for_us = kNever;          ///< stop after this long
   TimeUs peer_wait_us = 10'000'000;    ///< start-up: how long to wait for every teammate
   TimeUs settle_us = 100'000;          ///< start-up: grace after every teammate was matched

@@ -1,0 +1,234 @@
+// roleswap-bench-transport: swap latency over real DDS beside the DDS round-trip time measured in
+// the same run, plus the idle cost of a robot process. Everything on loopback.
+//
+//   roleswap-bench-transport [--domain D] [--swaps N] [--variant V] [--pings N] [--idle-seconds S]
+//
+// 1. ping-pong with a child process on the protocol topic's QoS: round-trip time (before);
+// 2. 4 roleswap-robot processes, robot 1 initiating back to back until N swaps ended: its report
+//    gives the swap latency (initiate -> every robot acknowledged holding its new role);
+// 3. ping-pong again (after); 4. 4 idle robots for S seconds: CPU and peak RSS per process.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "roleswap/transport/cli.hpp"
+#include "roleswap/transport/dds.hpp"
+#include "roleswap/transport/driver.hpp"
+#include "roleswap/transport/names.hpp"
+#include "roleswap/transport/process.hpp"
+#include "roleswap/transport/qos.hpp"
+#include "roleswap_msgs.h"
+
+using namespace roleswap;
+using namespace roleswap::transport;
+using namespace std::chrono_literals;
+
+namespace {
+
+const std::string kPartition = "roleswap.bench";
+
+struct PingPongEnds {
+  dds::Participant participant;
+  dds::Entity pub, sub, ping_topic, pong_topic, writer, reader, condition;
+  dds::WaitSet ws;
+  PingPongEnds(std::uint32_t domain, bool pong_side)
+      : participant(domain, loopback_config()), ws(participant) {
+    pub = dds::make_publisher(participant, dds::Qos().partition(kPartition));
+    sub = dds::make_subscriber(participant, dds::Qos().partition(kPartition));
+    ping_topic = dds::make_topic(participant, roleswap_dds_Ping_desc, kPingTopic);
+    pong_topic = dds::make_topic(participant, roleswap_dds_Ping_desc, kPongTopic);
+    writer = dds::make_writer(pub, pong_side ? pong_topic : ping_topic, qos::ping_writer());
+    reader = dds::make_reader(sub, pong_side ? ping_topic : pong_topic, qos::ping_reader());
+    condition = dds::make_read_condition(reader);
+    ws.attach(condition.get(), 1);
+  }
+};
+
+int run_pong(std::uint32_t domain) {
+  PingPongEnds e(domain, true);
+  const auto end = std::chrono::steady_clock::now() + 600s;
+  while (std::chrono::steady_clock::now() < end) {
+    e.ws.wait(DDS_SECS(1));
+    dds::Taken<roleswap_dds_Ping> batch(e.reader.get());
+    for (std::size_t i = 0; i < batch.size(); ++i)
+      if (batch.valid(i)) {
+        if (batch[i].seq == UINT64_MAX) return 0;  // told to stop
+        dds_write(e.writer.get(), &batch[i]);
+      }
+  }
+  return 0;
+}
+
+// Round trips of `count` pings (after a warm-up), one at a time; lost pings are resent after 50 ms.
+Percentiles ping(PingPongEnds& e, int count) {
+  std::vector<TimeUs> rtts;
+  for (int i = -100; i < count; ++i) {
+    roleswap_dds_Ping p{};
+    p.seq = static_cast<std::uint64_t>(i + 1000);
+    for (int tries = 0; tries < 20; ++tries) {
+      const TimeUs sent = monotonic_us();
+      dds_write(e.writer.get(), &p);
+      bool got = false;
+      while (!got) {
+        if (e.ws.wait(DDS_MSECS(50)) == 0) break;
+        dds::Taken<roleswap_dds_Ping> batch(e.reader.get());
+        for (std::size_t k = 0; k < batch.size(); ++k)
+          if (batch.valid(k) && batch[k].seq == p.seq) got = true;
+      }
+      if (got) {
+        if (i >= 0) rtts.push_back(monotonic_us() - sent);
+        break;
+      }
+    }
+  }
+  return percentiles(rtts);
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (...) {
+    return nullptr;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"roleswap-bench-transport: swap latency vs DDS round-trip time on loopback"};
+  int domain = 120, swaps = 1000, pings = 2000;
+  double idle_seconds = 5;
+  std::string variant = "hardened", json_path, workdir = "/tmp/roleswap-bench-transport";
+  bool pong = false;
+  app.add_option("--domain", domain, "DDS domain id (0..229)")->check(CLI::Range(0, 229));
+  app.add_option("--swaps", swaps, "swaps to measure")->check(CLI::Range(1, 1000000));
+  app.add_option("--pings", pings, "round trips to measure (each time)")->check(CLI::Range(10, 1000000));
+  app.add_option("--variant", variant, "protocol variant of the robots");
+  app.add_option("--idle-seconds", idle_seconds, "idle measurement length (0: skip)")->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--workdir", workdir, "where the robots' reports and logs go");
+  app.add_option("--json", json_path, "write the results as JSON to FILE ('-': stdout)");
+  app.add_flag("--pong", pong, "internal: be the pong side");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  if (!parse_variant(variant)) {
+    std::cerr << "roleswap-bench-transport: unknown --variant\n";
+    return 2;
+  }
+  // Second safety net for anything that reads the environment: the loopback configuration.
+  setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 0);
+  const auto udomain = static_cast<std::uint32_t>(domain);
+  if (pong) return run_pong(udomain);
+
+  std::filesystem::create_directories(workdir);
+  const std::string self_exe = std::filesystem::canonical("/proc/self/exe").string();
+  const std::string robot = ROLESWAP_ROBOT_PATH;
+  const std::string d = std::to_string(domain);
+  nlohmann::json result;
+
+  // 1. round-trip time, before.
+  ChildProcess ponger({self_exe, "--pong", "--domain", d});
+  PingPongEnds ends(udomain, false);
+  while (dds::publication_matched(ends.writer) < 1 || dds::subscription_matched(ends.reader) < 1)
+    std::this_thread::sleep_for(10ms);
+  std::this_thread::sleep_for(200ms);
+  const Percentiles before = ping(ends, pings);
+
+  // 2. swaps: robot 1 initiates back to back, the others answer.
+  std::vector<ChildProcess> robots;
+  std::vector<std::string> reports;
+  for (int id = 0; id < 4; ++id) {
+    const std::string report = workdir + "/swap-robot" + std::to_string(id) + ".json";
+    std::filesystem::remove(report);
+    reports.push_back(report);
+    std::vector<std::string> args = {robot, "--domain", d, "--id", std::to_string(id), "--robots", "4",
+                                     "--variant", variant, "--quiet", "--json", report, "--seconds", "300"};
+    if (id == 1) {
+      args.insert(args.end(), {"--back-to-back", "--max-swaps", std::to_string(swaps)});
+    }
+    robots.emplace_back(args, workdir + "/swap-robot" + std::to_string(id) + ".log");
+  }
+  if (robots[1].wait(300s) != 0) {
+    std::cerr << "roleswap-bench-transport: the initiating robot failed (see " << workdir << ")\n";
+    return 1;
+  }
+  for (int id : {0, 2, 3}) robots[id].signal(SIGTERM);
+  for (int id : {0, 2, 3}) robots[id].wait(10s);
+  const nlohmann::json initiator = read_json(reports[1]);
+  if (initiator.is_null()) {
+    std::cerr << "roleswap-bench-transport: no report from the initiator\n";
+    return 1;
+  }
+
+  // 3. round-trip time, after.
+  const Percentiles after = ping(ends, pings);
+  roleswap_dds_Ping stop{};
+  stop.seq = UINT64_MAX;
+  for (int i = 0; i < 5; ++i) dds_write(ends.writer.get(), &stop);
+  ponger.wait(2s);
+
+  // 4. idle robots.
+  nlohmann::json idle = nlohmann::json::array();
+  if (idle_seconds > 0) {
+    std::vector<ChildProcess> idlers;
+    for (int id = 0; id < 4; ++id) {
+      const std::string report = workdir + "/idle-robot" + std::to_string(id) + ".json";
+      std::filesystem::remove(report);
+      idlers.emplace_back(std::vector<std::string>{robot, "--domain", d, "--id", std::to_string(id), "--robots", "4",
+                                                   "--quiet", "--json", report, "--seconds",
+                                                   std::to_string(idle_seconds)},
+                          workdir + "/idle-robot" + std::to_string(id) + ".log");
+    }
+    for (int id = 0; id < 4; ++id) {
+      idlers[id].wait(std::chrono::milliseconds(static_cast<long>(idle_seconds * 1000) + 20000));
+      const auto r = read_json(workdir + "/idle-robot" + std::to_string(id) + ".json");
+      if (!r.is_null())
+        idle.push_back({{"robot", id}, {"cpu_seconds", r["cpu_seconds"]}, {"max_rss_kb", r["max_rss_kb"]},
+                        {"cpu_percent", 100.0 * r["cpu_seconds"].get<double>() / idle_seconds}});
+    }
+  }
+
+  const double rtt = 0.5 * static_cast<double>(before.median + after.median);
+  const auto lat = initiator["swap_latency_us"];
+  const int phases = initiator["phases"].get<int>();
+  const double median = lat["median"].get<double>();
+  const double ratio = median / rtt;
+  std::printf("DDS round trip (ping-pong, protocol QoS, loopback): median %lld us before, %lld us after (p99 %lld / %lld us)\n",
+              static_cast<long long>(before.median), static_cast<long long>(after.median),
+              static_cast<long long>(before.p99), static_cast<long long>(after.p99));
+  std::printf("swap latency (%s, 4 robot processes, %llu swaps): median %.0f us, p99 %.0f us\n", variant.c_str(),
+              static_cast<unsigned long long>(lat["count"].get<std::uint64_t>()), median, lat["p99"].get<double>());
+  std::printf("  = %.2f round trips for %d phases (target <= %.1f)   committed %llu, aborted %llu\n", ratio, phases,
+              1.5 * phases, static_cast<unsigned long long>(initiator["swaps"]["committed"].get<std::uint64_t>()),
+              static_cast<unsigned long long>(initiator["swaps"]["aborted"].get<std::uint64_t>()));
+  for (const auto& r : idle)
+    std::printf("idle robot %d: %.3f%% CPU, max RSS %lld kB\n", r["robot"].get<int>(), r["cpu_percent"].get<double>(),
+                r["max_rss_kb"].get<long long>());
+  result = {{"rtt_us", {{"before", {{"median", before.median}, {"p99", before.p99}}},
+                        {"after", {{"median", after.median}, {"p99", after.p99}}}, {"median", rtt}}},
+            {"swap_latency_us", lat},
+            {"variant", variant},
+            {"phases", phases},
+            {"round_trips_per_swap", ratio},
+            {"target_round_trips", 1.5 * phases},
+            {"swaps", initiator["swaps"]},
+            {"idle", idle}};
+  if (!json_path.empty()) write_text(json_path, result.dump(2));
+  return 0;
+}
