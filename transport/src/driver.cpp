@@ -78,7 +78,8 @@ struct Driver::Impl {
 
   // DDS, parents first (deleted in reverse order).
   dds::Participant participant;
-  dds::Entity publisher, subscriber;
+  dds::Entity publisher, subscriber, protocol_subscriber;
+  std::vector<dds::Entity> direct_publishers, direct_writers;  // [robot]: to that robot alone
   dds::Entity protocol_topic_w, protocol_topic_r, role_topic, position_topic;
   dds::Entity protocol_writer, protocol_reader, role_writer, role_reader, position_writer;
   dds::Entity protocol_condition, role_condition;
@@ -142,7 +143,16 @@ struct Driver::Impl {
     filter.arg = reinterpret_cast<void*>(static_cast<std::uintptr_t>(opt.self));
     dds::check(dds_set_topic_filter_extended(protocol_topic_r.get(), &filter), "dds_set_topic_filter_extended");
     protocol_writer = dds::make_writer(publisher, protocol_topic_w, qos::protocol_writer());
-    protocol_reader = dds::make_reader(subscriber, protocol_topic_r, qos::protocol_reader());
+    direct_publishers.resize(cfg.robots);
+    direct_writers.resize(cfg.robots);
+    for (RobotId r = 0; r < cfg.robots; ++r) {
+      if (r == opt.self) continue;
+      direct_publishers[r] = dds::make_publisher(participant, dds::Qos().partition(robot_partition(cfg.team_id, r)));
+      direct_writers[r] = dds::make_writer(direct_publishers[r], protocol_topic_w, qos::protocol_writer());
+    }
+    protocol_subscriber = dds::make_subscriber(
+        participant, dds::Qos().partitions(partition, robot_partition(cfg.team_id, opt.self)));
+    protocol_reader = dds::make_reader(protocol_subscriber, protocol_topic_r, qos::protocol_reader());
 
     role_topic = dds::make_topic(participant, roleswap_dds_RoleAnnouncement_desc, kRoleTopic);
     role_writer = dds::make_writer(publisher, role_topic, qos::role_writer());
@@ -162,6 +172,11 @@ struct Driver::Impl {
     dds::check(dds_set_status_mask(protocol_reader.get(), DDS_SUBSCRIPTION_MATCHED_STATUS),
                "dds_set_status_mask");
     waitset.attach(protocol_writer.get(), kTokenMatched);
+    for (const auto& w : direct_writers)
+      if (w) {
+        dds::check(dds_set_status_mask(w.get(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask");
+        waitset.attach(w.get(), kTokenMatched);
+      }
     waitset.attach(protocol_reader.get(), kTokenMatched);
 
     known = cfg.initial;
@@ -227,11 +242,18 @@ struct Driver::Impl {
     due.clear();
     chaos.take_due(now, due);
     for (std::size_t i = 0; i < due.size();) {
+      if (due[i].to >= cfg.robots || due[i].to == opt.self) {  // never produced by the core
+        ++stats.write_errors;
+        ++i;
+        continue;
+      }
       std::uint16_t mask = robot_bit(due[i].to);
       std::size_t j = i + 1;
       while (j < due.size() && same_but_receiver(due[i], due[j])) mask |= robot_bit(due[j++].to);
       const ProtocolSample s = to_sample(due[i], mask, cfg.robots);
-      if (dds_write(protocol_writer.get(), &s) < 0)
+      const bool single = (mask & (mask - 1)) == 0;
+      const dds_entity_t writer = single ? direct_writers[due[i].to].get() : protocol_writer.get();
+      if (dds_write(writer, &s) < 0)
         ++stats.write_errors;
       else
         ++stats.samples_written;
@@ -351,8 +373,10 @@ struct Driver::Impl {
     if (ready) return;
     const std::uint32_t peers = cfg.robots - 1u;
     const std::uint16_t others = static_cast<std::uint16_t>(((1u << cfg.robots) - 1u) & ~robot_bit(opt.self));
-    const bool matched = dds::publication_matched(protocol_writer) >= peers &&
-                         dds::subscription_matched(protocol_reader) >= peers && heard == others;
+    bool matched = dds::publication_matched(protocol_writer) >= peers &&
+                   dds::subscription_matched(protocol_reader) >= 2 * peers && heard == others;
+    for (RobotId r = 0; r < cfg.robots; ++r)
+      if (r != opt.self && dds::publication_matched(direct_writers[r]) < 1) matched = false;
     if (matched && ready_at_us == kNever) {
       stats.startup_us = now - started_us;
       ready_at_us = now + opt.settle_us;  // let the teammates finish matching us too
@@ -432,6 +456,7 @@ struct Driver::Impl {
       if (position_writer) publish_position(now);
       flush(now);
 
+      if (finished) continue;  // max_swaps reached: leave at once
       TimeUs wake = std::min({node.deadline(), chaos.next_due(), next_initiate_us, end, next_position_us});
       if (!ready) wake = std::min(wake, ready_at_us == kNever ? started_us + opt.peer_wait_us : ready_at_us);
       now = monotonic_us();
@@ -441,6 +466,8 @@ struct Driver::Impl {
       uint32_t st = 0;
       dds_take_status(protocol_writer.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
       dds_take_status(protocol_reader.get(), &st, DDS_SUBSCRIPTION_MATCHED_STATUS);
+      for (const auto& w : direct_writers)
+        if (w) dds_take_status(w.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
     }
     announce(true);
     log("stopping");

@@ -37,4 +37,8 @@ std::string resolve_config(const std::string& spec) {
 
 std::string team_partition(std::uint16_t team) { return "roleswap.team." + std::to_string(team); }
 
+std::string robot_partition(std::uint16_t team, std::uint8_t robot) {
+  return team_partition(team) + ".robot." + std::to_string(robot);
+}
+
 }  // namespace roleswap::transport

@@ -99,6 +99,11 @@ class Qos {
     dds_qset_partition1(q_, name.c_str());
     return *this;
   }
+  Qos& partitions(const std::string& a, const std::string& b) {
+    const char* names[2] = {a.c_str(), b.c_str()};
+    dds_qset_partition(q_, 2, names);
+    return *this;
+  }
 
  private:
   dds_qos_t* q_;

@@ -18,6 +18,9 @@ std::string resolve_config(const std::string& spec);
 
 /// One DDS partition per team: two teams on one domain never match each other's readers.
 std::string team_partition(std::uint16_t team);
+/// Inside the team's space, one partition per receiving robot for messages addressed to that robot
+/// alone (replies, resends): they reach only its process instead of every teammate's.
+std::string robot_partition(std::uint16_t team, std::uint8_t robot);
 
 inline constexpr const char* kProtocolTopic = "roleswap_protocol";
 inline constexpr const char* kRoleTopic = "roleswap_roles";
