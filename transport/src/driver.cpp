@@ -3,9 +3,12 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include "roleswap/transport/dds.hpp"
 #include "roleswap/transport/names.hpp"
@@ -58,7 +61,7 @@ bool addressed_to(const void* sample, void* arg) {
   return (s->to_mask & robot_bit(self)) != 0;
 }
 
-constexpr dds_attach_t kTokenProtocol = 1;
+constexpr dds_attach_t kTokenWake = 1;
 constexpr dds_attach_t kTokenStop = 2;
 constexpr dds_attach_t kTokenMatched = 3;
 constexpr dds_attach_t kTokenRoles = 4;
@@ -66,6 +69,15 @@ constexpr dds_attach_t kTokenRoles = 4;
 }  // namespace
 
 struct Driver::Impl {
+  // The driver's state is touched by the run loop and by the protocol reader's listener (which
+  // Cyclone runs on its receive thread, or inside our own dds_write for a peer in this process).
+  // The listener only ever try-locks, and never on the thread that holds the lock: when it cannot
+  // have the lock it leaves the samples in the reader and wakes the run loop, which takes them.
+  std::mutex mu;
+  std::atomic<std::thread::id> owner{};
+  bool running = false;     // the listener acts only between run()'s start and end
+  TimeUs waiting_until = 0; // the run loop's current wake-up time (under mu)
+
   DriverOptions opt;
   TeamConfig cfg;  // the node points here: must outlive it
   SplitMix64 rng;
@@ -82,8 +94,9 @@ struct Driver::Impl {
   std::vector<dds::Entity> direct_publishers, direct_writers;  // [robot]: to that robot alone
   dds::Entity protocol_topic_w, protocol_topic_r, role_topic, position_topic;
   dds::Entity protocol_writer, protocol_reader, role_writer, role_reader, position_writer;
-  dds::Entity protocol_condition, role_condition;
+  dds::Entity role_condition;
   dds::GuardCondition stop_condition;
+  dds::GuardCondition wake_condition;
   dds::WaitSet waitset;
 
   // Start-up: every teammate matched on the protocol topic both ways and heard on the role topic.
@@ -130,7 +143,7 @@ struct Driver::Impl {
       : opt(std::move(o)), cfg(validated(opt)), rng(opt.seed ^ 0xD1B54A32D192ED03ull),
         chaos(opt.chaos, opt.chaos_seed), node(make_node(opt, cfg, durable_file, restored_flag)),
         participant(opt.domain_id, resolve_config(opt.dds_config)), stop_condition(participant),
-        waitset(participant) {
+        wake_condition(participant), waitset(participant) {
     const std::string partition = team_partition(cfg.team_id);
     publisher = dds::make_publisher(participant, dds::Qos().partition(partition));
     subscriber = dds::make_subscriber(participant, dds::Qos().partition(partition));
@@ -152,7 +165,16 @@ struct Driver::Impl {
     }
     protocol_subscriber = dds::make_subscriber(
         participant, dds::Qos().partitions(partition, robot_partition(cfg.team_id, opt.self)));
-    protocol_reader = dds::make_reader(protocol_subscriber, protocol_topic_r, qos::protocol_reader());
+    {
+      // Samples are handled on Cyclone's receive thread as they arrive: no hand-over to another
+      // thread on the critical path of a swap.
+      dds_listener_t* l = dds_create_listener(this);
+      dds_lset_data_available(l, &Impl::on_data_available);
+      const dds::Qos q = qos::protocol_reader();
+      const dds_entity_t rd = dds_create_reader(protocol_subscriber.get(), protocol_topic_r.get(), q.get(), l);
+      dds_delete_listener(l);
+      protocol_reader = dds::Entity(dds::check(rd, "dds_create_reader"));
+    }
 
     role_topic = dds::make_topic(participant, roleswap_dds_RoleAnnouncement_desc, kRoleTopic);
     role_writer = dds::make_writer(publisher, role_topic, qos::role_writer());
@@ -162,9 +184,8 @@ struct Driver::Impl {
       position_writer = dds::make_writer(publisher, position_topic, qos::position_writer());
     }
 
-    protocol_condition = dds::make_read_condition(protocol_reader);
     role_condition = dds::make_read_condition(role_reader);
-    waitset.attach(protocol_condition.get(), kTokenProtocol);
+    waitset.attach(wake_condition.get(), kTokenWake);
     waitset.attach(role_condition.get(), kTokenRoles);
     waitset.attach(stop_condition.get(), kTokenStop);
     // Matching changes wake the waitset too: start-up waits on them instead of polling.
@@ -339,9 +360,45 @@ struct Driver::Impl {
     }
   }
 
-  void take_protocol(TimeUs now) {
+  TimeUs next_wake() const {
+    TimeUs wake = std::min({node.deadline(), chaos.next_due(), next_initiate_us, next_position_us});
+    if (!ready) wake = std::min(wake, ready_at_us == kNever ? started_us + opt.peer_wait_us : ready_at_us);
+    return wake;
+  }
+
+  struct Hold {  // mu held by this thread, and known to be
+    Impl& d;
+    explicit Hold(Impl& impl) : d(impl) {
+      d.mu.lock();
+      d.owner.store(std::this_thread::get_id());
+    }
+    ~Hold() {
+      d.owner.store(std::thread::id{});
+      d.mu.unlock();
+    }
+  };
+
+  static void on_data_available(dds_entity_t reader, void* arg) {
+    auto* d = static_cast<Impl*>(arg);
+    if (d->owner.load() == std::this_thread::get_id() || !d->mu.try_lock()) {
+      d->wake_condition.trigger();
+      return;
+    }
+    d->owner.store(std::this_thread::get_id());
+    if (d->running) {
+      d->take_protocol(monotonic_us(), reader);
+      if (d->next_wake() < d->waiting_until) d->wake_condition.trigger();  // a new, earlier timer
+    } else {
+      d->wake_condition.trigger();
+    }
+    d->owner.store(std::thread::id{});
+    d->mu.unlock();
+  }
+
+  void take_protocol(TimeUs now) { take_protocol(now, protocol_reader.get()); }
+  void take_protocol(TimeUs now, dds_entity_t reader) {
     for (;;) {
-      dds::Taken<ProtocolSample> batch(protocol_reader.get());
+      dds::Taken<ProtocolSample> batch(reader);
       if (batch.size() == 0) return;
       for (std::size_t i = 0; i < batch.size(); ++i) {
         if (!batch.valid(i)) continue;
@@ -352,6 +409,7 @@ struct Driver::Impl {
         }
         ++stats.received;
         if (d.message.type == MsgType::swap) known = d.message.plan;
+        now = monotonic_us();
         node.receive(d.message, now, out);
         handle(now);
       }
@@ -436,32 +494,41 @@ struct Driver::Impl {
   }
 
   void run() {
-    started_us = monotonic_us();
-    const TimeUs end = opt.run_for_us == kNever ? kNever : started_us + opt.run_for_us;
-    if (opt.position_period_us > 0) next_position_us = started_us;
-    log(std::string(restored_flag ? "restarted" : "started") + " as robot " + std::to_string(opt.self) +
-        " of team " + std::to_string(cfg.team_id) + " (" + to_string(cfg.variant) + ", incarnation " +
-        std::to_string(node.incarnation()) + ", role " + role_name(node.role()) + ")");
-    announce(false);
+    TimeUs end = kNever;
+    {
+      Hold hold(*this);
+      started_us = monotonic_us();
+      end = opt.run_for_us == kNever ? kNever : started_us + opt.run_for_us;
+      if (opt.position_period_us > 0) next_position_us = started_us;
+      log(std::string(restored_flag ? "restarted" : "started") + " as robot " + std::to_string(opt.self) +
+          " of team " + std::to_string(cfg.team_id) + " (" + to_string(cfg.variant) + ", incarnation " +
+          std::to_string(node.incarnation()) + ", role " + role_name(node.role()) + ")");
+      announce(false);
+      running = true;
+    }
     for (;;) {
-      TimeUs now = monotonic_us();
-      if (stop_condition.triggered() || now >= end || finished) break;
-      if (role_reader) take_roles();
-      check_ready(now);
-      take_protocol(now);
-      now = monotonic_us();
-      node.tick(now, out);
-      handle(now);
-      if (ready) maybe_initiate(now);
-      if (position_writer) publish_position(now);
-      flush(now);
-
-      if (finished) continue;  // max_swaps reached: leave at once
-      TimeUs wake = std::min({node.deadline(), chaos.next_due(), next_initiate_us, end, next_position_us});
-      if (!ready) wake = std::min(wake, ready_at_us == kNever ? started_us + opt.peer_wait_us : ready_at_us);
-      now = monotonic_us();
+      TimeUs wake = kNever;
+      {
+        Hold hold(*this);
+        TimeUs now = monotonic_us();
+        if (stop_condition.triggered() || now >= end || finished) break;
+        if (role_reader) take_roles();
+        check_ready(now);
+        take_protocol(now);  // samples the listener had to leave
+        now = monotonic_us();
+        node.tick(now, out);
+        handle(now);
+        if (ready) maybe_initiate(now);
+        if (position_writer) publish_position(now);
+        flush(now);
+        if (finished) continue;  // max_swaps reached: leave at once
+        wake = std::min(next_wake(), end);
+        waiting_until = wake;
+      }
+      const TimeUs now = monotonic_us();
       const dds_duration_t timeout = wake == kNever ? DDS_INFINITY : std::max<TimeUs>(0, wake - now) * 1000;
       if (timeout > 0) waitset.wait(timeout);
+      dds_set_guardcondition(wake_condition.get(), false);
       // Matched-status changes must be read to re-arm their trigger.
       uint32_t st = 0;
       dds_take_status(protocol_writer.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
@@ -469,8 +536,15 @@ struct Driver::Impl {
       for (const auto& w : direct_writers)
         if (w) dds_take_status(w.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
     }
+    Hold hold(*this);
+    running = false;
     announce(true);
     log("stopping");
+  }
+
+  ~Impl() {
+    // The listener may still be running on Cyclone's thread: stop it before members go.
+    if (protocol_reader) dds_set_listener(protocol_reader.get(), nullptr);
   }
 };
 
@@ -483,7 +557,8 @@ const DriverStats& Driver::stats() const { return impl_->stats; }
 const ChaosStats& Driver::chaos_stats() const { return impl_->chaos.stats(); }
 
 nlohmann::json Driver::report() const {
-  const Impl& d = *impl_;
+  Impl& d = *impl_;
+  Impl::Hold hold(d);
   const DriverStats& s = d.stats;
   const Percentiles p = percentiles(s.latencies_us);
   const ChaosStats& c = d.chaos.stats();
