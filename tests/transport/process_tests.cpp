@@ -132,12 +132,16 @@ TEST_F(ProcessTest, ChaosLossDelayAndDuplicationStillNoConflict) {
   const int domain = 102;
   auto mon = monitor(domain, 1, 7.5);
   std::vector<ChildProcess> robots;
-  // Two initiators: with 30% loss a lock phase often fails and leaves robots locked until their
-  // lock timeout, so four would mostly pre-empt each other.
+  // One initiator: with 30% loss a lock phase (no resends: 6 messages must all arrive) mostly
+  // fails and leaves robots locked until their lock timeout, so several initiators would mostly
+  // pre-empt each other.
   for (int id = 0; id < 4; ++id) {
+    // Faster timers and more lock retries than the defaults (which suit a wireless LAN with
+    // little loss): a stale lock clears in 200 ms, an aborted lock phase is retried up to 20 times.
     std::vector<std::string> a = {"--seconds", "6", "--loss", "0.3", "--delay-ms", "1..8",
-                                  "--duplicate", "0.2", "--reorder", "0.05"};
-    if (id == 1 || id == 2) a.insert(a.end(), {"--initiate-every", id == 1 ? "250" : "330", "--initiate-for", "4"});
+                                  "--duplicate", "0.2", "--reorder", "0.05", "--ack-timeout-ms", "40",
+                                  "--lock-timeout-ms", "200", "--lock-retries", "20", "--backoff-ms", "10..60"};
+    if (id == 1) a.insert(a.end(), {"--initiate-every", "150", "--initiate-for", "4.5"});
     robots.push_back(robot(domain, 1, id, a));
   }
   for (auto& r : robots) EXPECT_EQ(r.wait(30s), 0);
@@ -154,6 +158,9 @@ TEST_F(ProcessTest, ChaosLossDelayAndDuplicationStillNoConflict) {
     duplicated += r["chaos"]["duplicated"].get<std::uint64_t>();
     EXPECT_TRUE(r["messages"]["rejected"].empty());
   }
+  std::printf("chaos: %llu committed, %llu aborted, %llu dropped, %llu duplicated\n",
+              static_cast<unsigned long long>(committed), static_cast<unsigned long long>(aborted),
+              static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(duplicated));
   EXPECT_GT(dropped, 0u);
   EXPECT_GT(duplicated, 0u);
   EXPECT_GE(committed, 1u) << "aborted " << aborted;

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   double ack_timeout_ms = 100, lock_timeout_ms = 500, wait_peers_ms = 10000, position_hz = 0;
   std::uint64_t seed = 0, chaos_seed = 0, max_swaps = 0;
   double initiate_for_s = 0;
+  int lock_retries = 2;
+  std::string backoff = "50..250";
   bool unpin = false, back_to_back = false, quiet = false, fsync = false, rejoin = false;
   app.add_option("--team", team, "team id (1..65535)")->check(CLI::Range(1, 65535));
   app.add_option("--id", id, "this robot's id (0..robots-1)")->required()->check(CLI::Range(0, 15));
@@ -49,6 +51,9 @@ int main(int argc, char** argv) {
   app.add_flag("--rejoin", rejoin, "start as a restarted robot (role-less) even without a state file");
   app.add_option("--ack-timeout-ms", ack_timeout_ms, "protocol: acknowledgement timeout")->check(CLI::Range(1.0, 60000.0));
   app.add_option("--lock-timeout-ms", lock_timeout_ms, "protocol: lock timeout")->check(CLI::Range(2.0, 120000.0));
+  app.add_option("--lock-retries", lock_retries, "protocol: retries of an aborted lock phase")
+      ->check(CLI::Range(0, 255));
+  app.add_option("--backoff-ms", backoff, "protocol: back-off before a retry, LO..HI ms");
   app.add_option("--wait-peers-ms", wait_peers_ms, "start-up: wait this long for every teammate")
       ->check(CLI::Range(0.0, 600000.0));
   app.add_option("--position-hz", position_hz, "publish position messages (Fig. 3) at this rate")
@@ -73,11 +78,16 @@ int main(int argc, char** argv) {
   const auto range = parse_delay_range(delay);
   if (!range) return usage_error("--delay-ms must be N or LO..HI with 0 <= LO <= HI <= 60000");
   if (lock_timeout_ms <= ack_timeout_ms) return usage_error("--lock-timeout-ms must exceed --ack-timeout-ms");
+  const auto backoff_range = parse_delay_range(backoff);
+  if (!backoff_range) return usage_error("--backoff-ms must be N or LO..HI with 0 <= LO <= HI <= 60000");
 
   DriverOptions o;
   o.team = paper_team(static_cast<std::uint16_t>(team), static_cast<std::uint8_t>(robots), *variant, !unpin);
   o.team.timing.ack_timeout_us = static_cast<TimeUs>(ack_timeout_ms * 1000);
   o.team.timing.lock_timeout_us = static_cast<TimeUs>(lock_timeout_ms * 1000);
+  o.team.timing.lock_retries = static_cast<std::uint8_t>(lock_retries);
+  o.team.timing.backoff_min_us = backoff_range->first;
+  o.team.timing.backoff_max_us = backoff_range->second;
   o.self = static_cast<RobotId>(id);
   o.seed = seed != 0 ? seed : (0x524F4C4553574150ull ^ (std::uint64_t(team) << 16) ^ std::uint64_t(id));
   o.domain_id = static_cast<std::uint32_t>(domain);
