@@ -10,12 +10,14 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -36,61 +38,92 @@ namespace {
 
 const std::string kPartition = "roleswap.bench";
 
+// Both ends react in the reader's listener (on Cyclone's receive thread), as the robots do: the
+// round trip is the one a protocol phase would take with a single peer.
 struct PingPongEnds {
+  int peers;                             // replies that complete one round trip
+  std::atomic<int> replies{0};
+  std::atomic<std::uint64_t> expected{0};
+  std::atomic<int> remaining{0};
+  std::atomic<TimeUs> sent_us{0};
+  std::vector<TimeUs> rtts;  // written by the listener only while `remaining` > 0
+  bool pong_side;
   dds::Participant participant;
-  dds::Entity pub, sub, ping_topic, pong_topic, writer, reader, condition;
+  dds::Entity pub, sub, ping_topic, pong_topic, writer, reader;
+  dds::GuardCondition done;
   dds::WaitSet ws;
-  PingPongEnds(std::uint32_t domain, bool pong_side)
-      : participant(domain, loopback_config()), ws(participant) {
-    pub = dds::make_publisher(participant, dds::Qos().partition(kPartition));
-    sub = dds::make_subscriber(participant, dds::Qos().partition(kPartition));
+
+  // `group` names the partition: "one" (a single pong) or "fan" (every pong answers each ping).
+  PingPongEnds(std::uint32_t domain, bool pong, const std::string& group, int npeers)
+      : peers(npeers), pong_side(pong), participant(domain, loopback_config()), done(participant), ws(participant) {
+    pub = dds::make_publisher(participant, dds::Qos().partition(kPartition + "." + group));
+    sub = dds::make_subscriber(participant, dds::Qos().partition(kPartition + "." + group));
     ping_topic = dds::make_topic(participant, roleswap_dds_Ping_desc, kPingTopic);
     pong_topic = dds::make_topic(participant, roleswap_dds_Ping_desc, kPongTopic);
-    writer = dds::make_writer(pub, pong_side ? pong_topic : ping_topic, qos::ping_writer());
-    reader = dds::make_reader(sub, pong_side ? ping_topic : pong_topic, qos::ping_reader());
-    condition = dds::make_read_condition(reader);
-    ws.attach(condition.get(), 1);
+    writer = dds::make_writer(pub, pong ? pong_topic : ping_topic, qos::ping_writer());
+    dds_listener_t* l = dds_create_listener(this);
+    dds_lset_data_available(l, &PingPongEnds::on_data);
+    const dds::Qos q = qos::ping_reader();
+    reader = dds::Entity(dds::check(dds_create_reader(sub.get(), (pong ? ping_topic : pong_topic).get(), q.get(), l),
+                                    "dds_create_reader"));
+    dds_delete_listener(l);
+    ws.attach(done.get(), 1);
+  }
+  ~PingPongEnds() { dds_set_listener(reader.get(), nullptr); }
+
+  static void on_data(dds_entity_t rd, void* arg) {
+    auto* e = static_cast<PingPongEnds*>(arg);
+    dds::Taken<roleswap_dds_Ping> batch(rd);
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (!batch.valid(i)) continue;
+      if (e->pong_side) {
+        if (batch[i].seq == UINT64_MAX) e->done.trigger();  // told to stop
+        dds_write(e->writer.get(), &batch[i]);
+        continue;
+      }
+      if (batch[i].seq != e->expected.load() || e->remaining.load() <= 0) continue;  // late duplicate
+      if (e->replies.fetch_add(1) + 1 < e->peers) continue;                         // wait for every pong
+      e->rtts.push_back(monotonic_us() - e->sent_us.load());
+      if (e->remaining.fetch_sub(1) == 1) {
+        e->done.trigger();
+        continue;
+      }
+      e->send(e->expected.load() + 1);
+    }
+  }
+  void send(std::uint64_t seq) {
+    roleswap_dds_Ping p{};
+    p.seq = seq;
+    replies.store(0);
+    expected.store(seq);
+    sent_us.store(monotonic_us());
+    dds_write(writer.get(), &p);
   }
 };
 
-int run_pong(std::uint32_t domain) {
-  PingPongEnds e(domain, true);
-  const auto end = std::chrono::steady_clock::now() + 600s;
-  while (std::chrono::steady_clock::now() < end) {
-    e.ws.wait(DDS_SECS(1));
-    dds::Taken<roleswap_dds_Ping> batch(e.reader.get());
-    for (std::size_t i = 0; i < batch.size(); ++i)
-      if (batch.valid(i)) {
-        if (batch[i].seq == UINT64_MAX) return 0;  // told to stop
-        dds_write(e.writer.get(), &batch[i]);
-      }
-  }
+int run_pong(std::uint32_t domain, bool also_single) {
+  PingPongEnds fan(domain, true, "fan", 1);
+  std::optional<PingPongEnds> one;
+  if (also_single) one.emplace(domain, true, "one", 1);
+  fan.ws.wait(DDS_SECS(600));
   return 0;
 }
 
-// Round trips of `count` pings (after a warm-up), one at a time; lost pings are resent after 50 ms.
+// `count` round trips one after the other (after a warm-up); a lost ping is resent after 50 ms.
 Percentiles ping(PingPongEnds& e, int count) {
-  std::vector<TimeUs> rtts;
-  for (int i = -100; i < count; ++i) {
-    roleswap_dds_Ping p{};
-    p.seq = static_cast<std::uint64_t>(i + 1000);
-    for (int tries = 0; tries < 20; ++tries) {
-      const TimeUs sent = monotonic_us();
-      dds_write(e.writer.get(), &p);
-      bool got = false;
-      while (!got) {
-        if (e.ws.wait(DDS_MSECS(50)) == 0) break;
-        dds::Taken<roleswap_dds_Ping> batch(e.reader.get());
-        for (std::size_t k = 0; k < batch.size(); ++k)
-          if (batch.valid(k) && batch[k].seq == p.seq) got = true;
-      }
-      if (got) {
-        if (i >= 0) rtts.push_back(monotonic_us() - sent);
-        break;
-      }
+  for (int phase = 0; phase < 2; ++phase) {
+    const int n = phase == 0 ? 100 : count;
+    dds_set_guardcondition(e.done.get(), false);
+    e.rtts.clear();
+    e.remaining.store(n);
+    e.send(e.expected.load() + 1);
+    while (e.remaining.load() > 0) {
+      const std::uint64_t before = e.expected.load();
+      if (e.ws.wait(DDS_MSECS(50)) == 0 && e.expected.load() == before && e.remaining.load() > 0)
+        e.send(before);  // lost: resend (rare; the sample counts from the resend)
     }
   }
-  return percentiles(rtts);
+  return percentiles(e.rtts);
 }
 
 nlohmann::json read_json(const std::string& path) {
@@ -110,7 +143,7 @@ int main(int argc, char** argv) {
   int domain = 120, swaps = 1000, pings = 2000;
   double idle_seconds = 5;
   std::string variant = "hardened", json_path, workdir = "/tmp/roleswap-bench-transport";
-  bool pong = false;
+  bool pong = false, pong_single = false;
   app.add_option("--domain", domain, "DDS domain id (0..229)")->check(CLI::Range(0, 229));
   app.add_option("--swaps", swaps, "swaps to measure")->check(CLI::Range(1, 1000000));
   app.add_option("--pings", pings, "round trips to measure (each time)")->check(CLI::Range(10, 1000000));
@@ -118,7 +151,8 @@ int main(int argc, char** argv) {
   app.add_option("--idle-seconds", idle_seconds, "idle measurement length (0: skip)")->check(CLI::Range(0.0, 3600.0));
   app.add_option("--workdir", workdir, "where the robots' reports and logs go");
   app.add_option("--json", json_path, "write the results as JSON to FILE ('-': stdout)");
-  app.add_flag("--pong", pong, "internal: be the pong side");
+  app.add_flag("--pong", pong, "internal: be a pong side");
+  app.add_flag("--pong-single", pong_single, "internal: also answer the single-peer pings");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -134,7 +168,7 @@ int main(int argc, char** argv) {
   // Second safety net for anything that reads the environment: the loopback configuration.
   setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 0);
   const auto udomain = static_cast<std::uint32_t>(domain);
-  if (pong) return run_pong(udomain);
+  if (pong) return run_pong(udomain, pong_single);
 
   std::filesystem::create_directories(workdir);
   const std::string self_exe = std::filesystem::canonical("/proc/self/exe").string();
@@ -142,13 +176,22 @@ int main(int argc, char** argv) {
   const std::string d = std::to_string(domain);
   nlohmann::json result;
 
-  // 1. round-trip time, before.
-  ChildProcess ponger({self_exe, "--pong", "--domain", d});
-  PingPongEnds ends(udomain, false);
-  while (dds::publication_matched(ends.writer) < 1 || dds::subscription_matched(ends.reader) < 1)
+  // 1. round-trip times, before: to one peer process, and to three at once (every one answering:
+  //    what one protocol phase of a team of four needs at the least).
+  std::vector<ChildProcess> pongers;
+  for (int i = 0; i < 3; ++i) {
+    std::vector<std::string> args = {self_exe, "--pong", "--domain", d};
+    if (i == 0) args.push_back("--pong-single");
+    pongers.emplace_back(args);
+  }
+  PingPongEnds ends(udomain, false, "one", 1);
+  PingPongEnds fan(udomain, false, "fan", 3);
+  while (dds::publication_matched(ends.writer) < 1 || dds::subscription_matched(ends.reader) < 1 ||
+         dds::publication_matched(fan.writer) < 3 || dds::subscription_matched(fan.reader) < 3)
     std::this_thread::sleep_for(10ms);
   std::this_thread::sleep_for(200ms);
   const Percentiles before = ping(ends, pings);
+  const Percentiles fan_before = ping(fan, pings);
 
   // 2. swaps: robot 1 initiates back to back, the others answer.
   std::vector<ChildProcess> robots;
@@ -176,12 +219,13 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  // 3. round-trip time, after.
+  // 3. round-trip times, after.
   const Percentiles after = ping(ends, pings);
+  const Percentiles fan_after = ping(fan, pings);
   roleswap_dds_Ping stop{};
   stop.seq = UINT64_MAX;
-  for (int i = 0; i < 5; ++i) dds_write(ends.writer.get(), &stop);
-  ponger.wait(2s);
+  for (int i = 0; i < 5; ++i) dds_write(fan.writer.get(), &stop);
+  for (auto& p : pongers) p.wait(2s);
 
   // 4. idle robots.
   nlohmann::json idle = nlohmann::json::array();
@@ -205,6 +249,7 @@ int main(int argc, char** argv) {
   }
 
   const double rtt = 0.5 * static_cast<double>(before.median + after.median);
+  const double fan_rtt = 0.5 * static_cast<double>(fan_before.median + fan_after.median);
   const auto lat = initiator["swap_latency_us"];
   const int phases = initiator["phases"].get<int>();
   const double median = lat["median"].get<double>();
@@ -217,11 +262,18 @@ int main(int argc, char** argv) {
   std::printf("  = %.2f round trips for %d phases (target <= %.1f)   committed %llu, aborted %llu\n", ratio, phases,
               1.5 * phases, static_cast<unsigned long long>(initiator["swaps"]["committed"].get<std::uint64_t>()),
               static_cast<unsigned long long>(initiator["swaps"]["aborted"].get<std::uint64_t>()));
+  std::printf("DDS round trip to 3 peers at once (every one answers): median %lld us before, %lld us after\n",
+              static_cast<long long>(fan_before.median), static_cast<long long>(fan_after.median));
+  std::printf("  = %.2f fan-out round trips per swap for %d phases\n", median / fan_rtt, phases);
   for (const auto& r : idle)
     std::printf("idle robot %d: %.3f%% CPU, max RSS %lld kB\n", r["robot"].get<int>(), r["cpu_percent"].get<double>(),
                 r["max_rss_kb"].get<long long>());
   result = {{"rtt_us", {{"before", {{"median", before.median}, {"p99", before.p99}}},
                         {"after", {{"median", after.median}, {"p99", after.p99}}}, {"median", rtt}}},
+            {"fanout_rtt_us", {{"before", {{"median", fan_before.median}, {"p99", fan_before.p99}}},
+                               {"after", {{"median", fan_after.median}, {"p99", fan_after.p99}}},
+                               {"median", fan_rtt}}},
+            {"fanout_round_trips_per_swap", median / fan_rtt},
             {"swap_latency_us", lat},
             {"variant", variant},
             {"phases", phases},
