@@ -13,7 +13,8 @@ target_include_directories(roleswap_transport_types PUBLIC ${CMAKE_CURRENT_BINAR
 set_target_properties(roleswap_transport_types PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE C)
 
 add_library(roleswap_transport
-  src/dds.cpp src/names.cpp src/codec.cpp src/team.cpp src/driver.cpp src/monitor.cpp src/cli.cpp)
+  src/dds.cpp src/names.cpp src/codec.cpp src/team.cpp src/driver.cpp src/monitor.cpp src/cli.cpp
+  src/coordination.cpp)
 add_library(roleswap::transport ALIAS roleswap_transport)
 target_include_directories(roleswap_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roleswap_transport

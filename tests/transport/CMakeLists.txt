@@ -10,3 +10,7 @@ target_compile_definitions(transport_process_tests PRIVATE
   ROLESWAP_MONITOR_PATH="$<TARGET_FILE:roleswap-monitor>"
   ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 add_dependencies(transport_process_tests roleswap-robot roleswap-monitor)
+
+roleswap_add_test(transport_in_process_tests SOURCES in_process_tests.cpp LIBS roleswap::transport)
+target_compile_definitions(transport_in_process_tests PRIVATE
+  ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")

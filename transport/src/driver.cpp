@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "roleswap/transport/coordination.hpp"
 #include "roleswap/transport/dds.hpp"
 #include "roleswap/transport/names.hpp"
 #include "roleswap/transport/qos.hpp"
@@ -92,8 +93,9 @@ struct Driver::Impl {
   dds::Participant participant;
   dds::Entity publisher, subscriber, protocol_subscriber;
   std::vector<dds::Entity> direct_publishers, direct_writers;  // [robot]: to that robot alone
-  dds::Entity protocol_topic_w, protocol_topic_r, role_topic, position_topic;
-  dds::Entity protocol_writer, protocol_reader, role_writer, role_reader, position_writer;
+  dds::Entity protocol_topic_w, protocol_topic_r, role_topic;
+  dds::Entity protocol_writer, protocol_reader, role_writer, role_reader;
+  std::optional<Coordination> coordination;  // only when publishing positions
   dds::Entity role_condition;
   dds::GuardCondition stop_condition;
   dds::GuardCondition wake_condition;
@@ -179,10 +181,7 @@ struct Driver::Impl {
     role_topic = dds::make_topic(participant, roleswap_dds_RoleAnnouncement_desc, kRoleTopic);
     role_writer = dds::make_writer(publisher, role_topic, qos::role_writer());
     role_reader = dds::make_reader(subscriber, role_topic, qos::role_reader());
-    if (opt.position_period_us > 0) {
-      position_topic = dds::make_topic(participant, roleswap_dds_Position_desc, kPositionTopic);
-      position_writer = dds::make_writer(publisher, position_topic, qos::position_writer());
-    }
+    if (opt.position_period_us > 0) coordination.emplace(participant, cfg, opt.self);
 
     role_condition = dds::make_read_condition(role_reader);
     waitset.attach(wake_condition.get(), kTokenWake);
@@ -483,14 +482,13 @@ struct Driver::Impl {
   void publish_position(TimeUs now) {
     if (now < next_position_us) return;
     next_position_us = now + opt.position_period_us;
-    roleswap_dds_Position p{};
-    p.team = cfg.team_id;
-    p.robot = opt.self;
+    PositionSample p{};
     p.time_us = now - started_us;
     // No localisation here: a robot stack publishes its own; the program shows the topic alive.
     p.location = {0.5f * static_cast<float>(opt.self), 0.0f, 0.5f * static_cast<float>(opt.self), 0.0f};
     p.heading = {1.0f, 0.0f, 1.0f, 0.0f};
-    if (dds_write(position_writer.get(), &p) < 0) ++stats.write_errors;
+    coordination->publish(p);
+    coordination->take_positions();  // nothing acts on teammates' positions here; keep the reader empty
   }
 
   void run() {
@@ -519,7 +517,7 @@ struct Driver::Impl {
         node.tick(now, out);
         handle(now);
         if (ready) maybe_initiate(now);
-        if (position_writer) publish_position(now);
+        if (coordination) publish_position(now);
         flush(now);
         if (finished) continue;  // max_swaps reached: leave at once
         wake = std::min(next_wake(), end);
