@@ -143,7 +143,7 @@ int main(int argc, char** argv) {
   int domain = 120, swaps = 1000, pings = 2000;
   double idle_seconds = 5;
   std::string variant = "hardened", json_path, workdir = "/tmp/roleswap-bench-transport";
-  bool pong = false, pong_single = false;
+  bool pong = false, pong_single = false, persist = false;
   app.add_option("--domain", domain, "DDS domain id (0..229)")->check(CLI::Range(0, 229));
   app.add_option("--swaps", swaps, "swaps to measure")->check(CLI::Range(1, 1000000));
   app.add_option("--pings", pings, "round trips to measure (each time)")->check(CLI::Range(10, 1000000));
@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
   app.add_option("--idle-seconds", idle_seconds, "idle measurement length (0: skip)")->check(CLI::Range(0.0, 3600.0));
   app.add_option("--workdir", workdir, "where the robots' reports and logs go");
   app.add_option("--json", json_path, "write the results as JSON to FILE ('-': stdout)");
+  app.add_flag("--persist", persist, "robots persist their durable state (--state-dir, no fsync)");
   app.add_flag("--pong", pong, "internal: be a pong side");
   app.add_flag("--pong-single", pong_single, "internal: also answer the single-peer pings");
   try {
@@ -196,6 +197,7 @@ int main(int argc, char** argv) {
   // 2. swaps: robot 1 initiates back to back, the others answer.
   std::vector<ChildProcess> robots;
   std::vector<std::string> reports;
+  std::filesystem::remove_all(workdir + "/state");
   for (int id = 0; id < 4; ++id) {
     const std::string report = workdir + "/swap-robot" + std::to_string(id) + ".json";
     std::filesystem::remove(report);
@@ -204,6 +206,9 @@ int main(int argc, char** argv) {
                                      "--variant", variant, "--quiet", "--json", report, "--seconds", "300"};
     if (id == 1) {
       args.insert(args.end(), {"--back-to-back", "--max-swaps", std::to_string(swaps)});
+    }
+    if (persist) {
+      args.insert(args.end(), {"--state-dir", workdir + "/state"});
     }
     robots.emplace_back(args, workdir + "/swap-robot" + std::to_string(id) + ".log");
   }
@@ -244,7 +249,8 @@ int main(int argc, char** argv) {
       const auto r = read_json(workdir + "/idle-robot" + std::to_string(id) + ".json");
       if (!r.is_null())
         idle.push_back({{"robot", id}, {"cpu_seconds", r["cpu_seconds"]}, {"max_rss_kb", r["max_rss_kb"]},
-                        {"cpu_percent", 100.0 * r["cpu_seconds"].get<double>() / idle_seconds}});
+                        {"cpu_percent", 100.0 * r["cpu_seconds"].get<double>() / idle_seconds},
+                        {"cpu_percent_after_startup", r["cpu_after_startup"]["percent"]}});
     }
   }
 
@@ -257,7 +263,8 @@ int main(int argc, char** argv) {
   std::printf("DDS round trip (ping-pong, protocol QoS, loopback): median %lld us before, %lld us after (p99 %lld / %lld us)\n",
               static_cast<long long>(before.median), static_cast<long long>(after.median),
               static_cast<long long>(before.p99), static_cast<long long>(after.p99));
-  std::printf("swap latency (%s, 4 robot processes, %llu swaps): median %.0f us, p99 %.0f us\n", variant.c_str(),
+  std::printf("swap latency (%s%s, 4 robot processes, %llu swaps): median %.0f us, p99 %.0f us\n", variant.c_str(),
+              persist ? ", persisting" : "",
               static_cast<unsigned long long>(lat["count"].get<std::uint64_t>()), median, lat["p99"].get<double>());
   std::printf("  = %.2f round trips for %d phases (target <= %.1f)   committed %llu, aborted %llu\n", ratio, phases,
               1.5 * phases, static_cast<unsigned long long>(initiator["swaps"]["committed"].get<std::uint64_t>()),
@@ -266,7 +273,8 @@ int main(int argc, char** argv) {
               static_cast<long long>(fan_before.median), static_cast<long long>(fan_after.median));
   std::printf("  = %.2f fan-out round trips per swap for %d phases\n", median / fan_rtt, phases);
   for (const auto& r : idle)
-    std::printf("idle robot %d: %.3f%% CPU, max RSS %lld kB\n", r["robot"].get<int>(), r["cpu_percent"].get<double>(),
+    std::printf("idle robot %d: %.3f%% CPU over the run, %.3f%% after start-up, max RSS %lld kB\n",
+                r["robot"].get<int>(), r["cpu_percent"].get<double>(), r["cpu_percent_after_startup"].get<double>(),
                 r["max_rss_kb"].get<long long>());
   result = {{"rtt_us", {{"before", {{"median", before.median}, {"p99", before.p99}}},
                         {"after", {{"median", after.median}, {"p99", after.p99}}}, {"median", rtt}}},

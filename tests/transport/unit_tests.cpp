@@ -304,32 +304,49 @@ TEST(Proposal, UnpinnedGoalieMoves) {
   EXPECT_TRUE(moved);
 }
 
-TEST(DurableFile, RoundTripsAndRefusesDamage) {
+TEST(DurableFile, RoundTripsKeepsTheNewestAndRefusesDamage) {
   const auto dir = std::filesystem::temp_directory_path() / ("roleswap-durable-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  DurableFile f(dir, 7, 2, false);
-  EXPECT_FALSE(f.load().has_value());
   Durable d;
   d.incarnation = 3;
   d.promised = Attempt{10, 1, 3};
   d.last_decided = Attempt{9, 3, 2};
   d.last_committed = true;
-  f.store(d);
+  {
+    DurableFile f(dir, 7, 2, false);
+    EXPECT_FALSE(f.load().has_value());
+    f.store(d);
+    d.promised.seq = 11;
+    f.store(d);  // the other slot
+    d.promised.seq = 12;
+    f.store(d);  // back to the first
+  }
+  DurableFile f(dir, 7, 2, false);
   ASSERT_TRUE(f.load().has_value());
   EXPECT_EQ(*f.load(), d);
-  // Another robot's record under this robot's name, a torn file, garbage: all refused, clearly.
-  DurableFile other(dir, 7, 1, false);
-  other.store(d);
-  std::filesystem::copy_file(other.path(), f.path(), std::filesystem::copy_options::overwrite_existing);
-  EXPECT_THROW(f.load(), std::runtime_error);
+  // A write torn in the middle damages only its slot: the previous record survives.
+  {
+    std::fstream io(f.path(), std::ios::in | std::ios::out | std::ios::binary);
+    io.seekp(static_cast<std::streamoff>(32 * (3 % 2) + 20));  // generation 3 went to slot 1
+    io.put('\x5a');
+  }
+  ASSERT_TRUE(f.load().has_value());
+  EXPECT_EQ(f.load()->promised.seq, 11u);
+  // Another robot's file under this robot's name, a truncated file, garbage: all refused, clearly.
+  {
+    DurableFile other(dir, 7, 1, false);
+    other.store(d);
+    std::filesystem::copy_file(other.path(), f.path(), std::filesystem::copy_options::overwrite_existing);
+  }
+  EXPECT_THROW(DurableFile(dir, 7, 2, false).load(), std::runtime_error);
   std::filesystem::resize_file(f.path(), 10);
-  EXPECT_THROW(f.load(), std::runtime_error);
+  EXPECT_THROW(DurableFile(dir, 7, 2, false).load(), std::runtime_error);
   {
     std::ofstream garbage(f.path(), std::ios::trunc | std::ios::binary);
-    garbage << std::string(32, 'x');
+    garbage << std::string(64, 'x');
   }
-  EXPECT_THROW(f.load(), std::runtime_error);
+  EXPECT_THROW(DurableFile(dir, 7, 2, false).load(), std::runtime_error);
   std::filesystem::remove_all(dir);
 }
 

@@ -442,6 +442,8 @@ struct Driver::Impl {
     const bool timed_out = now - started_us >= opt.peer_wait_us;
     if (now >= ready_at_us || timed_out) {
       ready = true;
+      stats.cpu_at_ready = cpu_seconds();
+      stats.ready_at_us = now;
       if (ready_at_us == kNever) log("not every teammate matched after the start-up timeout; playing anyway");
       // Announcements are only needed at start-up: stop waking up for them.
       role_condition.reset();
@@ -536,6 +538,7 @@ struct Driver::Impl {
     }
     Hold hold(*this);
     running = false;
+    stats.ended_at_us = monotonic_us();
     announce(true);
     log("stopping");
   }
@@ -587,6 +590,12 @@ nlohmann::json Driver::report() const {
   j["announcements"] = s.announcements;
   j["persists"] = s.persists;
   j["cpu_seconds"] = cpu_seconds();
+  // After start-up (DDS initialisation and discovery cost a few tens of ms of CPU once).
+  const double played = s.ready_at_us > 0 && s.ended_at_us > s.ready_at_us
+                            ? static_cast<double>(s.ended_at_us - s.ready_at_us) / 1e6 : 0.0;
+  j["cpu_after_startup"] = {{"seconds", played > 0 ? cpu_seconds() - s.cpu_at_ready : 0.0},
+                            {"wall_seconds", played},
+                            {"percent", played > 0 ? 100.0 * (cpu_seconds() - s.cpu_at_ready) / played : 0.0}};
   j["max_rss_kb"] = max_rss_kb();
   return j;
 }

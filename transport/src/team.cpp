@@ -1,6 +1,7 @@
 #include "roleswap/transport/team.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <array>
@@ -54,11 +55,14 @@ Assignment random_proposal(const TeamConfig& cfg, const Assignment& current, Spl
 }
 
 namespace {
-constexpr std::array<std::uint8_t, 4> kMagic = {'R', 'S', 'D', '1'};
-constexpr std::size_t kRecordSize = 4 + 2 + 1 + 2 + (4 + 2 + 1) * 2 + 1 + 4;  // = 32
+constexpr std::array<std::uint8_t, 4> kMagic = {'R', 'S', 'D', '2'};
+// magic, team, robot, generation, incarnation, promised, last_decided, committed, crc
+constexpr std::size_t kRecordSize = 4 + 2 + 1 + 4 + 2 + (4 + 2 + 1) * 2 + 1 + 4;  // = 32
+static_assert(kRecordSize == 32);
+using Record = std::array<std::uint8_t, kRecordSize>;
 
-std::array<std::uint8_t, kRecordSize> encode_record(const Durable& d, std::uint16_t team, RobotId self) {
-  std::array<std::uint8_t, kRecordSize> b{};
+Record encode_record(const Durable& d, std::uint16_t team, RobotId self, std::uint32_t generation) {
+  Record b{};
   std::size_t i = 0;
   auto put = [&](std::uint64_t v, int bytes) {
     for (int k = 0; k < bytes; ++k) b[i++] = static_cast<std::uint8_t>(v >> (8 * k));
@@ -66,6 +70,7 @@ std::array<std::uint8_t, kRecordSize> encode_record(const Durable& d, std::uint1
   for (auto c : kMagic) put(c, 1);
   put(team, 2);
   put(self, 1);
+  put(generation, 4);
   put(d.incarnation, 2);
   for (const Attempt* a : {&d.promised, &d.last_decided}) {
     put(a->seq, 4);
@@ -76,22 +81,13 @@ std::array<std::uint8_t, kRecordSize> encode_record(const Durable& d, std::uint1
   put(crc32c(b.data(), kRecordSize - 4), 4);
   return b;
 }
-}  // namespace
 
-DurableFile::DurableFile(std::filesystem::path dir, std::uint16_t team, RobotId self, bool sync)
-    : path_(dir / ("robot-" + std::to_string(team) + "-" + std::to_string(self) + ".state")),
-      team_(team), self_(self), sync_(sync) {}
+enum class SlotState { empty, damaged, foreign, ok };
 
-std::optional<Durable> DurableFile::load() const {
-  std::ifstream in(path_, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto fail = [&](const char* why) {
-    return std::runtime_error("durable state " + path_.string() + ": " + why);
-  };
-  if (bytes.size() != kRecordSize) throw fail("wrong size");
-  std::array<std::uint8_t, kRecordSize> b{};
-  std::memcpy(b.data(), bytes.data(), kRecordSize);
+SlotState decode_record(const Record& b, std::uint16_t team, RobotId self, Durable& d, std::uint32_t& generation) {
+  bool all_zero = true;
+  for (auto c : b) all_zero = all_zero && c == 0;
+  if (all_zero) return SlotState::empty;
   std::size_t i = 0;
   auto get = [&](int n) {
     std::uint64_t v = 0;
@@ -99,12 +95,12 @@ std::optional<Durable> DurableFile::load() const {
     return v;
   };
   for (auto c : kMagic)
-    if (get(1) != c) throw fail("not a roleswap state file");
+    if (get(1) != c) return SlotState::damaged;
   i = kRecordSize - 4;
-  if (static_cast<std::uint32_t>(get(4)) != crc32c(b.data(), kRecordSize - 4)) throw fail("checksum mismatch");
+  if (static_cast<std::uint32_t>(get(4)) != crc32c(b.data(), kRecordSize - 4)) return SlotState::damaged;
   i = 4;
-  if (get(2) != team_ || get(1) != self_) throw fail("belongs to another robot");
-  Durable d;
+  if (get(2) != team || get(1) != self) return SlotState::foreign;
+  generation = static_cast<std::uint32_t>(get(4));
   d.incarnation = static_cast<std::uint16_t>(get(2));
   for (Attempt* a : {&d.promised, &d.last_decided}) {
     a->seq = static_cast<std::uint32_t>(get(4));
@@ -112,19 +108,67 @@ std::optional<Durable> DurableFile::load() const {
     a->initiator = static_cast<RobotId>(get(1));
   }
   d.last_committed = get(1) != 0;
-  return d;
+  return SlotState::ok;
+}
+}  // namespace
+
+DurableFile::DurableFile(std::filesystem::path dir, std::uint16_t team, RobotId self, bool sync)
+    : path_(dir / ("robot-" + std::to_string(team) + "-" + std::to_string(self) + ".state")),
+      team_(team), self_(self), sync_(sync) {}
+
+DurableFile::~DurableFile() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
-void DurableFile::store(const Durable& d) const {
-  const auto b = encode_record(d, team_, self_);
-  const std::string tmp = path_.string() + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
-  const ssize_t n = ::write(fd, b.data(), b.size());
-  const bool ok = n == static_cast<ssize_t>(b.size()) && (!sync_ || ::fsync(fd) == 0);
-  ::close(fd);
-  if (!ok || ::rename(tmp.c_str(), path_.c_str()) != 0)
-    throw std::runtime_error("cannot store " + path_.string() + ": " + std::strerror(errno));
+std::optional<Durable> DurableFile::load() {
+  std::ifstream in(path_, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto fail = [&](const char* why) {
+    return std::runtime_error("durable state " + path_.string() + ": " + why);
+  };
+  if (bytes.size() != 2 * kRecordSize) throw fail("wrong size (not a roleswap state file?)");
+  std::optional<Durable> best;
+  std::uint32_t best_generation = 0;
+  bool foreign = false;
+  for (std::size_t slot = 0; slot < 2; ++slot) {
+    Record r{};
+    std::memcpy(r.data(), bytes.data() + slot * kRecordSize, kRecordSize);
+    Durable d;
+    std::uint32_t generation = 0;
+    const SlotState st = decode_record(r, team_, self_, d, generation);
+    foreign = foreign || st == SlotState::foreign;
+    if (st == SlotState::ok && (!best || generation > best_generation)) {
+      best = d;
+      best_generation = generation;
+    }
+  }
+  if (foreign) throw fail("belongs to another robot");
+  if (!best) throw fail("no valid record (damaged)");
+  generation_ = best_generation;  // the next store goes to the other slot
+  return best;
+}
+
+void DurableFile::open_for_writing() {
+  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot open " + path_.string() + ": " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd_, &st) == 0 && st.st_size < static_cast<off_t>(2 * kRecordSize)) {
+    const Record zero{};
+    if (::pwrite(fd_, zero.data(), kRecordSize, 0) != static_cast<ssize_t>(kRecordSize) ||
+        ::pwrite(fd_, zero.data(), kRecordSize, kRecordSize) != static_cast<ssize_t>(kRecordSize))
+      throw std::runtime_error("cannot initialise " + path_.string() + ": " + std::strerror(errno));
+  }
+}
+
+void DurableFile::store(const Durable& d) {
+  if (fd_ < 0) open_for_writing();
+  ++generation_;
+  const Record b = encode_record(d, team_, self_, generation_);
+  const auto offset = static_cast<off_t>((generation_ % 2) * kRecordSize);
+  const bool ok = ::pwrite(fd_, b.data(), b.size(), offset) == static_cast<ssize_t>(b.size()) &&
+                  (!sync_ || ::fdatasync(fd_) == 0);
+  if (!ok) throw std::runtime_error("cannot store " + path_.string() + ": " + std::strerror(errno));
 }
 
 }  // namespace roleswap::transport

@@ -59,6 +59,8 @@ struct DriverStats {
   std::uint64_t role_changes = 0, announcements = 0, persists = 0;
   std::vector<TimeUs> latencies_us;   ///< initiate -> every robot holds its new role, as seen here
   TimeUs startup_us = -1;             ///< until every teammate was matched (-1: timed out)
+  double cpu_at_ready = 0;            ///< process CPU seconds when start-up ended
+  TimeUs ready_at_us = 0, ended_at_us = 0;
 };
 
 class Driver {
