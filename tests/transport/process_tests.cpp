@@ -126,6 +126,8 @@ TEST_F(ProcessTest, FourRobotsSwapAndTheMonitorSeesNoConflict) {
   EXPECT_EQ(m["conflicts"].get<int>(), 0) << m["details"];
   EXPECT_EQ(m["robots_seen"].size(), 4u);
   EXPECT_GT(m["announcements"].get<int>(), 8);
+  // The monitor's view agrees with the robots' own: the roles they held when they left.
+  for (int id = 0; id < 4; ++id) EXPECT_EQ(m["roles_before_leaving"][id], reports[id]["role"]) << id;
 }
 
 TEST_F(ProcessTest, ChaosLossDelayAndDuplicationStillNoConflict) {

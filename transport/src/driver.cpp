@@ -227,7 +227,7 @@ struct Driver::Impl {
     a.robot = opt.self;
     a.incarnation = node.incarnation();
     a.counter = announce_counter++;
-    a.role = leaving ? kNoRole : node.role();
+    a.role = node.role();  // with `leaving`: the role held until now
     a.robots = cfg.robots;
     a.attempt = node.attempt();
     a.leaving = leaving;

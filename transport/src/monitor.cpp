@@ -17,7 +17,8 @@ bool ConflictChecker::observe(const Announcement& a, std::int64_t stamp_ns) {
       ++duplicates_;
       return false;
     }
-  entries.push_back(Entry{a.incarnation, a.counter, stamp_ns, a.leaving ? kNoRole : a.role, a.attempt, false});
+  entries.push_back(Entry{a.incarnation, a.counter, stamp_ns, a.leaving ? kNoRole : a.role, a.attempt, false,
+                          a.leaving, a.role});
   ++observed_;
   seen_ |= static_cast<std::uint16_t>(1u << a.robot);
   return true;
@@ -81,7 +82,7 @@ std::vector<Conflict> ConflictChecker::conflicts(std::int64_t now_ns) const {
   return out;
 }
 
-std::vector<RoleId> ConflictChecker::current_roles() const {
+std::vector<RoleId> ConflictChecker::current_roles(bool before_leaving) const {
   std::vector<RoleId> roles(cfg_.robots, kNoRole);
   for (const auto& [robot, raw] : by_robot_) {
     const Entry* latest = nullptr;
@@ -92,7 +93,11 @@ std::vector<RoleId> ConflictChecker::current_roles() const {
     if (!latest) continue;
     bool gone = false;
     for (const Entry& e : raw) gone = gone || (e.departure && e.stamp_ns >= latest->stamp_ns);
-    if (robot < roles.size() && !gone) roles[robot] = latest->role;
+    if (robot >= roles.size()) continue;
+    if (before_leaving && latest->leaving)
+      roles[robot] = latest->held_before_leaving;  // its writer went away after it said goodbye
+    else if (!gone)
+      roles[robot] = latest->role;
   }
   return roles;
 }
@@ -211,8 +216,11 @@ struct Monitor::Impl {
     const auto cs = checker.conflicts(last_ns);
     nlohmann::json details = nlohmann::json::array();
     for (const Conflict& c : cs) details.push_back(to_json(c, origin_ns));
-    nlohmann::json roles = nlohmann::json::array();
-    for (RoleId r : checker.current_roles()) roles.push_back(r == kNoRole ? nlohmann::json(nullptr) : nlohmann::json(r));
+    auto roles_json = [](const std::vector<RoleId>& rs) {
+      nlohmann::json out = nlohmann::json::array();
+      for (RoleId r : rs) out.push_back(r == kNoRole ? nlohmann::json(nullptr) : nlohmann::json(r));
+      return out;
+    };
     std::vector<int> seen;
     for (RobotId r = 0; r < opt.team.robots; ++r)
       if (checker.robots_seen() & (1u << r)) seen.push_back(r);
@@ -223,7 +231,8 @@ struct Monitor::Impl {
             {"duplicates", checker.duplicates()},
             {"rejected", rejected},
             {"robots_seen", seen},
-            {"final_roles", roles},
+            {"final_roles", roles_json(checker.current_roles(false))},
+            {"roles_before_leaving", roles_json(checker.current_roles(true))},
             {"conflicts", cs.size()},
             {"details", details},
             {"cpu_seconds", cpu_seconds()},

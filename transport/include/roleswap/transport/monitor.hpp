@@ -37,8 +37,9 @@ class ConflictChecker {
   void departed(RobotId r, std::int64_t stamp_ns);
   /// Every conflict up to `now_ns` (intervals still open end at -1).
   std::vector<Conflict> conflicts(std::int64_t now_ns) const;
-  /// The role each robot holds according to its latest announcement (kNoRole if none/left).
-  std::vector<RoleId> current_roles() const;
+  /// The role each robot holds according to its latest announcement (kNoRole if none/left). With
+  /// `before_leaving`, a robot that announced it is leaving counts with the role it held before.
+  std::vector<RoleId> current_roles(bool before_leaving = false) const;
   std::uint64_t observed() const { return observed_; }
   std::uint64_t duplicates() const { return duplicates_; }
   std::uint16_t robots_seen() const { return seen_; }
@@ -51,6 +52,8 @@ class ConflictChecker {
     RoleId role;
     Attempt attempt;
     bool departure;
+    bool leaving = false;
+    RoleId held_before_leaving = kNoRole;
   };
   TeamConfig cfg_;
   std::map<RobotId, std::vector<Entry>> by_robot_;
