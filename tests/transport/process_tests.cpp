@@ -329,6 +329,30 @@ TEST_F(ProcessTest, ForgedAndMalformedSamplesAreRejectedAndCounted) {
   EXPECT_EQ(m["conflicts"].get<int>(), 0);
 }
 
+TEST_F(ProcessTest, TheDomainRunsWithTheLoopbackConfiguration) {
+  // Add a tracing fragment to the robot's configuration and read back what Cyclone applied: the
+  // library's own loopback settings (source {0}), not defaults from anywhere else.
+  const std::string trace = path("trace.log");
+  {
+    std::ofstream extra(path("trace.xml"));
+    extra << "<CycloneDDS><Domain Id=\"any\"><Tracing><Verbosity>config</Verbosity><OutputFile>" << trace
+          << "</OutputFile></Tracing></Domain></CycloneDDS>";
+  }
+  unsetenv("CYCLONEDDS_URI");  // whatever the environment says, the library hands its own configuration
+  ChildProcess p({ROLESWAP_ROBOT_PATH, "--domain", "108", "--id", "0", "--robots", "2", "--seconds", "0.3", "-q",
+                  "--dds-config-add", path("trace.xml")},
+                 path("robot.log"));
+  EXPECT_EQ(p.wait(20s), 0);
+  std::ifstream in(trace);
+  ASSERT_TRUE(in) << "no trace written";
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* applied : {"Domain/General/Interfaces/NetworkInterface[@address]: 127.0.0.1 {0}",
+                              "Domain/General/AllowMulticast/#text: false {0}",
+                              "Domain/Discovery/Peers/Peer[@Address]: 127.0.0.1 {0}",
+                              "Domain/Discovery/MaxAutoParticipantIndex/#text: 50 {0}"})
+    EXPECT_NE(text.find(applied), std::string::npos) << applied;
+}
+
 TEST_F(ProcessTest, BadArgumentsExitWithTwo) {
   const std::vector<std::vector<std::string>> bad = {
       {ROLESWAP_ROBOT_PATH, "--id", "1", "--loss", "2"},

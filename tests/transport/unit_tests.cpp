@@ -384,6 +384,8 @@ TEST(Config, LoopbackFileAndBuiltInConfigurationAgree) {
   for (const char* must : {"127.0.0.1", "<AllowMulticast>false</AllowMulticast>", "<Peer address=\"127.0.0.1\"/>"})
     EXPECT_NE(built.find(must), std::string::npos) << must;
   EXPECT_EQ(resolve_config(""), built);
+  EXPECT_EQ(compose_config("", {"<CycloneDDS/>"}), built + ",<CycloneDDS/>");
+  EXPECT_EQ(compose_config("", {}), built);
   EXPECT_THROW(resolve_config("/nonexistent/cyclone.xml"), std::runtime_error);
   EXPECT_NE(team_partition(1), team_partition(2));
   EXPECT_EQ(robot_partition(1, 2).rfind(team_partition(1), 0), 0u);

@@ -144,7 +144,7 @@ struct Driver::Impl {
   explicit Impl(DriverOptions o)
       : opt(std::move(o)), cfg(validated(opt)), rng(opt.seed ^ 0xD1B54A32D192ED03ull),
         chaos(opt.chaos, opt.chaos_seed), node(make_node(opt, cfg, durable_file, restored_flag)),
-        participant(opt.domain_id, resolve_config(opt.dds_config)), stop_condition(participant),
+        participant(opt.domain_id, compose_config(opt.dds_config, opt.dds_config_add)), stop_condition(participant),
         wake_condition(participant), waitset(participant) {
     const std::string partition = team_partition(cfg.team_id);
     publisher = dds::make_publisher(participant, dds::Qos().partition(partition));

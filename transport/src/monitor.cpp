@@ -138,7 +138,7 @@ struct Monitor::Impl {
   dds::WaitSet waitset;
 
   explicit Impl(MonitorOptions o)
-      : opt(std::move(o)), checker(opt.team), participant(opt.domain_id, resolve_config(opt.dds_config)),
+      : opt(std::move(o)), checker(opt.team), participant(opt.domain_id, compose_config(opt.dds_config, opt.dds_config_add)),
         stop(participant), waitset(participant) {
     if (const char* why = check_config(opt.team)) throw std::runtime_error(std::string("team configuration: ") + why);
     subscriber = dds::make_subscriber(participant, dds::Qos().partition(team_partition(opt.team.team_id)));

@@ -35,6 +35,16 @@ std::string resolve_config(const std::string& spec) {
   return xml;
 }
 
+std::string compose_config(const std::string& base, const std::vector<std::string>& extra) {
+  std::string out = resolve_config(base);
+  for (const auto& e : extra) {
+    if (e.empty()) continue;
+    out += ",";
+    out += resolve_config(e);
+  }
+  return out;
+}
+
 std::string team_partition(std::uint16_t team) { return "roleswap.team." + std::to_string(team); }
 
 std::string robot_partition(std::uint16_t team, std::uint8_t robot) {

@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", seconds, "run for S seconds (0: until SIGINT/SIGTERM)")->check(CLI::Range(0.0, 86400.0));
   app.add_option("--json", json_path, "write the JSON report to FILE ('-': stdout)");
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML file (default: built-in loopback configuration)");
+  std::vector<std::string> dds_config_add;
+  app.add_option("--dds-config-add", dds_config_add, "XML file added to that configuration (repeatable)");
   app.add_flag("-q,--quiet", quiet, "no log on stderr");
   try {
     app.parse(argc, argv);
@@ -38,6 +40,7 @@ int main(int argc, char** argv) {
   o.team = paper_team(static_cast<std::uint16_t>(team), static_cast<std::uint8_t>(robots), Variant::hardened, false);
   o.domain_id = static_cast<std::uint32_t>(domain);
   o.dds_config = dds_config;
+  o.dds_config_add = dds_config_add;
   o.run_for_us = seconds > 0 ? static_cast<std::int64_t>(seconds * 1e6) : -1;
   const std::string prefix = "[monitor team " + std::to_string(team) + "] ";
   if (!quiet) o.log = [prefix](const std::string& s) { std::fprintf(stderr, "%s%s\n", prefix.c_str(), s.c_str()); };

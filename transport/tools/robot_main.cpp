@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--position-hz", position_hz, "publish position messages (Fig. 3) at this rate")
       ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML file (default: built-in loopback configuration)");
+  std::vector<std::string> dds_config_add;
+  app.add_option("--dds-config-add", dds_config_add, "XML file added to that configuration (repeatable)");
   app.add_flag("-q,--quiet", quiet, "no log on stderr");
   try {
     app.parse(argc, argv);
@@ -92,6 +94,7 @@ int main(int argc, char** argv) {
   o.seed = seed != 0 ? seed : (0x524F4C4553574150ull ^ (std::uint64_t(team) << 16) ^ std::uint64_t(id));
   o.domain_id = static_cast<std::uint32_t>(domain);
   o.dds_config = dds_config;
+  o.dds_config_add = dds_config_add;
   o.chaos.loss = loss;
   o.chaos.duplicate = duplicate;
   o.chaos.reorder = reorder;

@@ -28,6 +28,7 @@ struct DriverOptions {
   std::uint64_t seed = 1;              ///< the node's jitter and the proposals come from it
   std::uint32_t domain_id = 0;
   std::string dds_config;              ///< XML or file (see resolve_config); empty = loopback
+  std::vector<std::string> dds_config_add;  ///< fragments added to it (compose_config)
   ChaosOptions chaos{};
   std::uint64_t chaos_seed = 0;
   TimeUs initiate_every_us = 0;        ///< initiate a swap this often (0 = never)

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -67,6 +68,7 @@ struct MonitorOptions {
   TeamConfig team{};
   std::uint32_t domain_id = 0;
   std::string dds_config;
+  std::vector<std::string> dds_config_add;  ///< fragments added to it (compose_config)
   std::int64_t run_for_us = -1;  ///< -1: until stopped
   std::function<void(const std::string&)> log;
 };

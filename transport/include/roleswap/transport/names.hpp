@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace roleswap::transport {
 
@@ -15,6 +16,11 @@ std::string loopback_config();
 /// '<', or a file path, optionally prefixed with file://, whose content is read), else
 /// loopback_config(). Throws std::runtime_error for an unreadable file.
 std::string resolve_config(const std::string& spec);
+
+/// The base configuration (resolve_config(base)) followed by every fragment of `extra` (each an XML
+/// string or a file), for settings added to the base rather than replacing it (tracing, DDS
+/// Security): Cyclone applies comma-separated fragments in order.
+std::string compose_config(const std::string& base, const std::vector<std::string>& extra);
 
 /// One DDS partition per team: two teams on one domain never match each other's readers.
 std::string team_partition(std::uint16_t team);
