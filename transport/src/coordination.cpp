@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "roleswap/transport/names.hpp"
 #include "roleswap/transport/qos.hpp"
@@ -52,7 +53,12 @@ CoordinationError check(const HaveBallSample& s, const TeamConfig& cfg) {
 
 CoordinationError check(const GoalieSample& s, const TeamConfig& cfg) {
   if (auto e = check_sender(s, cfg); e != CoordinationError::ok) return e;
-  const auto behaviour = static_cast<int>(s.behaviour), side = static_cast<int>(s.side);
+  // Read the enumerations as the 32-bit integers they are on the wire: a C++ load of an
+  // out-of-range enumerator value is undefined behaviour.
+  std::int32_t behaviour = 0, side = 0;
+  static_assert(sizeof(s.behaviour) == sizeof behaviour && sizeof(s.side) == sizeof side);
+  std::memcpy(&behaviour, &s.behaviour, sizeof behaviour);
+  std::memcpy(&side, &s.side, sizeof side);
   if (behaviour < roleswap_dds_GOALIE_LEAVING || behaviour > roleswap_dds_GOALIE_ENTERING ||
       side < roleswap_dds_SIDE_LEFT || side > roleswap_dds_SIDE_RIGHT)
     return CoordinationError::bad_enum;
