@@ -132,18 +132,19 @@ TEST_F(ProcessTest, FourRobotsSwapAndTheMonitorSeesNoConflict) {
 
 TEST_F(ProcessTest, ChaosLossDelayAndDuplicationStillNoConflict) {
   const int domain = 102;
-  auto mon = monitor(domain, 1, 10.5);
+  auto mon = monitor(domain, 1, 15.5);
   std::vector<ChildProcess> robots;
   // One initiator: with 30% loss a lock phase (no resends: 6 messages must all arrive) mostly
   // fails and leaves robots locked until their lock timeout, so several initiators would mostly
-  // pre-empt each other.
+  // pre-empt each other. A lock phase then succeeds about one try in six (six messages, each
+  // arriving with probability 0.74 counting duplicates), so a swap takes about a second: run 12 s.
   for (int id = 0; id < 4; ++id) {
     // Faster timers and more lock retries than the defaults (which suit a wireless LAN with
     // little loss): a stale lock clears in 200 ms, an aborted lock phase is retried up to 20 times.
-    std::vector<std::string> a = {"--seconds", "9", "--loss", "0.3", "--delay-ms", "1..8",
+    std::vector<std::string> a = {"--seconds", "14", "--loss", "0.3", "--delay-ms", "1..8",
                                   "--duplicate", "0.2", "--reorder", "0.05", "--ack-timeout-ms", "40",
                                   "--lock-timeout-ms", "200", "--lock-retries", "20", "--backoff-ms", "10..60"};
-    if (id == 1) a.insert(a.end(), {"--initiate-every", "150", "--initiate-for", "7"});
+    if (id == 1) a.insert(a.end(), {"--initiate-every", "150", "--initiate-for", "12"});
     robots.push_back(robot(domain, 1, id, a));
   }
   for (auto& r : robots) EXPECT_EQ(r.wait(30s), 0);
