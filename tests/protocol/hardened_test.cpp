@@ -449,5 +449,34 @@ TEST(Hardened, RefusesToInitiateWhenNumbersAreExhausted) {
   EXPECT_TRUE(out.messages.empty());
 }
 
+
+TEST(Hardened, ARetryReplacesTheSameInitiatorsLostAttempt) {
+  // The LOCKs reach everyone but the ACKLOCK from robot 3 is lost: robot 1 aborts, and its ABORT to
+  // robot 3 is lost too. Its retry must not find robot 3 still locked by the abandoned try.
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  team.deliver_rounds(1);
+  team.drop_all([](const Message& m) { return m.from == 3; });
+  team.deliver_rounds();
+  team.fire_timer(1);  // lock phase times out: ABORT to all, back off
+  team.drop_all([](const Message& m) { return m.to == 3; });
+  ASSERT_EQ(team.node(3).phase(), Phase::locked);
+  team.fire_timer(1);  // the retry, before robot 3's lock timer
+  team.deliver_rounds();
+  EXPECT_EQ(team.rejected(3, Reject::busy), 0);
+  EXPECT_EQ(team.holdings(), paper_swap());
+  EXPECT_FALSE(team.ever_shared());
+}
+
+TEST(Hardened, AnotherInitiatorsLockDoesNotReplaceALock) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  team.deliver(static_cast<std::size_t>(team.find(MsgType::lock, 1, 3)));
+  team.initiate(2, paper_swap());
+  team.deliver(static_cast<std::size_t>(team.find(MsgType::lock, 2, 3)));
+  EXPECT_EQ(team.node(3).attempt().initiator, 1);
+  EXPECT_EQ(team.rejected(3, Reject::busy), 1);
+}
+
 }  // namespace
 }  // namespace roleswap::testing

@@ -400,7 +400,13 @@ class Node {
       if (s_.phase == Phase::locked) return reply(out, MsgType::ack_lock, m.from, m.attempt);  // duplicate LOCK
       return reject(out, m, Reject::duplicate);
     }
-    if (s_.phase != Phase::idle && s_.phase != Phase::backoff) {
+    // Hardened: a newer attempt of the initiator that locked us replaces its older one, as long as we
+    // have let go of nothing (the initiator has abandoned the older one, or it would not start another;
+    // and this is what our lock timer would allow a moment later anyway). Under loss this is what lets
+    // a retry get through instead of finding its teammates still locked by the lost try.
+    const bool superseded = hardened() && s_.phase == Phase::locked && m.attempt.initiator == s_.attempt.initiator &&
+                            s_.attempt < m.attempt;
+    if (s_.phase != Phase::idle && s_.phase != Phase::backoff && !superseded) {
       if (hardened()) reply(out, MsgType::nack, m.from, m.attempt, static_cast<std::uint8_t>(NackReason::busy));
       return reject(out, m, Reject::busy);
     }
@@ -414,6 +420,7 @@ class Node {
     if (hardened() && m.attempt.seq - highest_seq() >= kMaxSeqJump && m.attempt.seq > highest_seq())
       return reject(out, m, Reject::inconsistent);
     if (s_.phase == Phase::backoff) emit_abort(out, AbortCause::preempted, false);
+    if (superseded) event(out, EventKind::unlocked, UnlockCause::aborted);
     s_.attempt = m.attempt;
     s_.role_before = s_.role;
     s_.phase = Phase::locked;
