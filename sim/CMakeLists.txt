@@ -25,12 +25,23 @@ target_link_libraries(roleswap_sim PUBLIC roleswap::protocol nlohmann_json::nloh
 target_compile_features(roleswap_sim PUBLIC cxx_std_20)
 roleswap_warnings(roleswap_sim)
 
-add_executable(roleswap-sim tools/roleswap_sim_main.cpp)
-target_link_libraries(roleswap-sim PRIVATE roleswap::sim)
+# The Hammerheads team (real behaviours and protocol), the chaos network on the shared fault model,
+# and the invariant monitor: roleswap::sim_team, on top of roleswap::sim.
+add_library(roleswap_sim_team
+  src/chaos_bus.cpp
+  src/monitor.cpp
+  src/hammerheads_team.cpp)
+add_library(roleswap::sim_team ALIAS roleswap_sim_team)
+set_target_properties(roleswap_sim_team PROPERTIES EXPORT_NAME sim_team)
+target_link_libraries(roleswap_sim_team PUBLIC roleswap::sim roleswap::behaviours roleswap::faults)
+roleswap_warnings(roleswap_sim_team)
+
+add_executable(roleswap-sim tools/roleswap_sim_main.cpp tools/campaign.cpp)
+target_link_libraries(roleswap-sim PRIVATE roleswap::sim roleswap::sim_team)
 if(TARGET CLI11::CLI11)
   target_link_libraries(roleswap-sim PRIVATE CLI11::CLI11)
 endif()
 roleswap_warnings(roleswap-sim)
 
-install(TARGETS roleswap_sim roleswap-sim EXPORT roleswapTargets)
+install(TARGETS roleswap_sim roleswap_sim_team roleswap-sim EXPORT roleswapTargets)
 install(DIRECTORY include/roleswap/sim DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/roleswap)

@@ -113,7 +113,7 @@ ControlOutput RobotController::step(const Perception& perception, RoleId current
     b = play_neutral(now);
 
   // Ball claiming (VI.B): have-ball true while claiming (refreshed), false once when it stops.
-  const bool claim = may_claim(role, b.acquiring, ball_distance(), world_, p_.coordination);
+  const bool claim = p_.features.ball_claiming && may_claim(role, b.acquiring, ball_distance(), world_, p_.coordination);
   if (claim && (!claiming_ || now - last_claim_sent_ >= p_.coordination.claim_refresh_us)) {
     out.messages.push_back(HaveBallMessage{now, self_, true, role});
     last_claim_sent_ = now;
@@ -181,7 +181,7 @@ void RobotController::on_goalie_message(const GoalieMessage& m, TimeUs now) {
     if (role_ == role::halfback) choose_homebase(role_);
     return;
   }
-  if (role_ != role::halfback) return;
+  if (role_ != role::halfback || !p_.features.goalie_support) return;
   support_.on_goalie_message(m, world_.pose().position, now);
   if (support_.active()) fsm_.transition(PlayState::goalie_support, now);
 }
@@ -202,6 +202,16 @@ void RobotController::choose_homebase(RoleId role) {
     }
     default: home_ = me; break;
   }
+}
+
+Vec2 RobotController::avoid_teammates(Essential e, const Vec2& goal) const {
+  // Flat avoidance (hierarchy off): avoid as a robot without a role does, that is everyone.
+  return avoid_teammates_as(p_.features.hierarchical_avoidance ? role_ : kNoRole, e, goal);
+}
+
+Vec2 RobotController::avoid_teammates_as(RoleId as, Essential e, const Vec2& goal) const {
+  if (!p_.features.teammate_avoidance) return Vec2::Zero();
+  return teammate_avoidance(world_, as, e, goal, p_.schema);
 }
 
 // ---- assemblages ----------------------------------------------------------------------------------
@@ -225,7 +235,7 @@ RobotController::Behaviour RobotController::acquire(const Vec2& target_world, do
     a.add(move_to(behind), s.goal_gain);
     a.add(swirl(ball, behind, s.ball_swirl_safety, s.ball_swirl_influence), s.ball_swirl_gain);
   }
-  a.add(teammate_avoidance(world_, role_, e, heading_for, s), 1.0);
+  a.add(avoid_teammates(e, heading_for), 1.0);
   Behaviour b;
   b.motion = Motion::follow;
   b.desired = clamp_norm(a.sum(), 1.0);
@@ -240,7 +250,7 @@ RobotController::Behaviour RobotController::push_to(const Vec2& target_world, do
   const Vec2 target = perceive::point(world_, target_world);
   Assemblage a;
   a.add(move_to(target), s.goal_gain);
-  a.add(teammate_avoidance(world_, role_, Essential::yes, target, s), 1.0);
+  a.add(avoid_teammates(Essential::yes, target), 1.0);
   Behaviour b;
   b.motion = Motion::follow;
   b.desired = clamp_norm(a.sum(), 1.0);
@@ -256,7 +266,7 @@ RobotController::Behaviour RobotController::go_to(const Vec2& target_world, doub
   const Vec2 target = perceive::point(world_, target_world);
   Assemblage a;
   a.add(linear_attraction(target, 0.5 * s.home_tolerance, s.arrive_radius), s.goal_gain);
-  a.add(teammate_avoidance(world_, role_, Essential::no, target, s), 1.0);
+  a.add(avoid_teammates(Essential::no, target), 1.0);
   if (target.norm() > s.arrive_radius) a.add(noise_.sample(now), s.noise_gain);
   Behaviour b;
   b.desired = clamp_norm(a.sum(), 1.0);
@@ -273,7 +283,7 @@ RobotController::Behaviour RobotController::go_to(const Vec2& target_world, doub
 RobotController::Behaviour RobotController::look(TimeUs, RoleId playing) {
   Behaviour b;
   b.playing_as = playing;
-  const Vec2 away = teammate_avoidance(world_, role_, Essential::no, Vec2::Zero(), p_.schema);
+  const Vec2 away = avoid_teammates(Essential::no, Vec2::Zero());
   if (away.norm() > 0.3) {  // a teammate we must avoid is too close: back off before turning
     b.motion = Motion::follow;
     b.desired = clamp_norm(away, 1.0);
@@ -374,10 +384,11 @@ RobotController::Behaviour RobotController::play_field(RoleId role, TimeUs now) 
   const bool in_zone = known && zone.contains(ball);
   const bool scoop = world_.ball_in_scoop();
 
-  const RobotId holder = world_.claim_holder();
+  const RobotId holder = p_.features.ball_claiming ? world_.claim_holder() : kNoRobot;
   const RoleId holder_role = holder != kNoRobot ? world_.teammate(holder).claim_role : kNoRole;
   const bool holder_outranks = holder != kNoRobot && outranks(holder_role, role);
-  const bool support = holder != kNoRobot && supports(role, sub, holder_role) && (!claiming_ || holder_outranks);
+  const bool support = p_.features.offensive_support && holder != kNoRobot && supports(role, sub, holder_role) &&
+                       (!claiming_ || holder_outranks);
   const bool yield = holder_outranks && !support;
 
   // Transitions chain within one step (search -> acquire -> push) until the state is stable.
@@ -497,7 +508,7 @@ RobotController::Behaviour RobotController::play_neutral(TimeUs now) {
   const Vec2 t = perceive::point(world_, target);
   Assemblage a;
   a.add(linear_attraction(t, 0.5 * s.home_tolerance, s.arrive_radius), s.goal_gain);
-  a.add(teammate_avoidance(world_, kNoRole, Essential::no, t, s), 1.0);  // avoids everyone
+  a.add(avoid_teammates_as(kNoRole, Essential::no, t), 1.0);  // avoids everyone
   if (world_.ball_known()) a.add(linear_repulsion(perceive::ball(world_), 0.5, 1.5), 1.0);  // keep off the ball
   Behaviour b;
   b.desired = clamp_norm(a.sum(), 1.0);

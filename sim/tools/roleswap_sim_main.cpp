@@ -1,14 +1,21 @@
 // roleswap-sim: plays one simulated match and prints (or writes) its JSON report; optionally
-// records it for the replay viewer. Exit codes: 0 ok, 1 runtime failure, 2 bad arguments.
+// records it for the replay viewer; or plays many seeded matches in parallel processes
+// (--matches M --jobs J), one JSON line each and a summary line last.
+// Exit codes: 0 ok, 1 runtime failure, 2 bad arguments, 3 an invariant breach stopped a run.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <fstream>
+#include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "campaign.hpp"
+#include "roleswap/sim/chaos_bus.hpp"
+#include "roleswap/sim/hammerheads.hpp"
 #include "roleswap/sim/match.hpp"
 #include "roleswap/sim/recorder.hpp"
 
@@ -16,6 +23,11 @@ namespace {
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+int bad_argument(const std::string& what) {
+  std::cerr << "roleswap-sim: " << what << "\n";
+  return 2;
 }
 
 }  // namespace
@@ -32,8 +44,13 @@ int main(int argc, char** argv) {
   int iterations = PhysicsParams{}.quickstep_iterations;
   std::string space = "sap";
   bool no_trailer = false, list_teams = false;
+  // Chaos matches (docs/experiments.md).
+  std::string chaos = "none", variant = "hardened", policy = "case-based", disable, delay_ms;
+  std::string stop_on_breach = "auto", breach_dir = ".";
+  double loss = -1, lock_bound = 20, inject_at = -1;
+  int matches = 0, jobs = 1;
   app.add_option("--seconds", seconds, "simulated match length in seconds")->check(CLI::Range(0.0, 36000.0));
-  app.add_option("--seed", seed, "match seed (every random stream derives from it)");
+  app.add_option("--seed", seed, "match seed (every random stream derives from it); --matches uses seed, seed+1, ...");
   app.add_option("--home", home, "home team (see --list-teams)");
   app.add_option("--away", away, "away team (see --list-teams)");
   app.add_option("--record", record, "write the match: FILE.html (viewer with the match) or FILE.json (recording)");
@@ -47,6 +64,29 @@ int main(int argc, char** argv) {
   app.add_option("--space", space, "broad phase: sap, hash or simple")->check(CLI::IsMember({"sap", "hash", "simple"}));
   app.add_flag("--no-trailer", no_trailer, "robots without trailers");
   app.add_flag("--list-teams", list_teams, "list the known teams and exit");
+  app.add_option("--chaos", chaos, "the Hammerheads' network: none, lossy or hostile (docs/experiments.md)")
+      ->check(CLI::IsMember({"none", "lossy", "hostile"}));
+  app.add_option("--variant", variant, "role-swap protocol: hardened, paper-resend or paper-rollback")
+      ->check(CLI::IsMember({"hardened", "paper-resend", "paper-rollback"}));
+  app.add_option("--policy", policy, "role assignment policy: case-based, utility, cost or none")
+      ->check(CLI::IsMember({"case-based", "utility", "cost", "none"}));
+  app.add_option("--disable", disable,
+                 "collaboration to turn off, comma list: avoidance, hierarchy, claiming, goalie-support, offensive-support, all");
+  app.add_option("--loss", loss, "independent loss probability, replaces the preset's loss")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--delay-ms", delay_ms, "latency uniform in LO..HI ms (e.g. 5..40), replaces the preset's");
+  app.add_option("--matches", matches, "play M matches (seeds seed..seed+M-1), one JSON line each, then a summary")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--jobs", jobs, "parallel match processes (capped at the core count)")->check(CLI::Range(1, 1024));
+  app.add_option("--stop-on-breach", stop_on_breach,
+                 "stop a match at the first invariant breach: auto (on for hardened, off for the paper's variants), on, off")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
+  app.add_option("--breach-dir", breach_dir, "where a stopped run writes breach-seedN.html (replay) and .json");
+  app.add_option("--lock-bound", lock_bound, "seconds a robot may stay in one protocol attempt")->check(CLI::Range(0.1, 3600.0));
+  app.add_option("--inject-double-role", inject_at, "testing aid: forge a double role at this time (s)")
+      ->check(CLI::Range(0.0, 36000.0));
+  auto options = std::make_shared<HammerheadsOptions>();
+  TeamRegistry& registry = TeamRegistry::instance();
+  register_hammerheads_teams(registry, options);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -55,7 +95,6 @@ int main(int argc, char** argv) {
     app.exit(e);
     return 2;
   }
-  TeamRegistry& registry = TeamRegistry::instance();
   if (list_teams) {
     for (const auto& [name, description] : registry.list()) std::cout << name << "\t" << description << "\n";
     return 0;
@@ -64,16 +103,17 @@ int main(int argc, char** argv) {
     if (!registry.contains(*name)) {
       std::string known;
       for (const auto& [n, d] : registry.list()) known += (known.empty() ? "" : ", ") + n;
-      std::cerr << "roleswap-sim: unknown team '" << *name << "' (known: " << known << ")\n";
-      return 2;
+      return bad_argument("unknown team '" + *name + "' (known: " + known + ")");
     }
-  if (!record.empty() && !ends_with(record, ".html") && !ends_with(record, ".json")) {
-    std::cerr << "roleswap-sim: --record needs a .html or .json file name, got '" << record << "'\n";
-    return 2;
-  }
+  if (!record.empty() && !ends_with(record, ".html") && !ends_with(record, ".json"))
+    return bad_argument("--record needs a .html or .json file name, got '" + record + "'");
+  if (matches > 0 && (!record.empty() || !html.empty()))
+    return bad_argument("--record and --html record one match; they cannot be combined with --matches");
+  if (app.count("--jobs") && matches == 0) return bad_argument("--jobs needs --matches");
 
   try {
-    MatchConfig config;
+    cli::RunSpec spec;
+    MatchConfig& config = spec.config;
     config.seconds = seconds;
     config.seed = seed;
     config.world.robots_per_team = robots;
@@ -83,19 +123,43 @@ int main(int argc, char** argv) {
     config.world.space = space == "hash" ? SpaceKind::hash : space == "simple" ? SpaceKind::simple
                                                                                 : SpaceKind::sweep_and_prune;
     config.control_period = 1.0 / control_hz;
-    Match match(config, registry.make(home, robots, derive_seed(seed, 0, Stream::team)),
-                registry.make(away, robots, derive_seed(seed, 1, Stream::team)));
-    Recorder recorder;
-    const bool recording = !record.empty() || !html.empty();
-    if (recording) match.attach_recorder(&recorder, 1.0 / frame_hz);
-    match.run();
-    const nlohmann::json report = to_json(match.report(), config);
-    if (recording) {
-      recorder.finish(report);
-      const nlohmann::json rec = recorder.to_json();
-      if (!record.empty()) write_text_file(record, ends_with(record, ".html") ? viewer_html(rec) : rec.dump());
-      if (!html.empty()) write_text_file(html, viewer_html(rec));
+
+    HammerheadsOptions& o = *options;
+    o.variant = *parse_variant(variant);
+    o.policy = *parse_policy(policy);
+    try {
+      o.features = features_without(disable);
+    } catch (const std::invalid_argument& e) {
+      return bad_argument(std::string("--disable: ") + e.what());
     }
+    ChaosOverrides overrides;
+    if (loss >= 0) overrides.loss = loss;
+    if (!delay_ms.empty()) {
+      overrides.delay_ms = parse_delay_range(delay_ms);
+      if (!overrides.delay_ms) return bad_argument("--delay-ms needs LO..HI milliseconds with 0 <= LO <= HI <= 10000, got '" + delay_ms + "'");
+    }
+    o.chaos = apply_overrides(chaos_config(*parse_chaos(chaos), robots), overrides);
+    o.monitor.stop_on_breach = stop_on_breach == "on" || (stop_on_breach == "auto" && o.variant == roleswap::Variant::hardened);
+    o.monitor.lock_bound_us = static_cast<roleswap::TimeUs>(lock_bound * 1e6);
+    if (inject_at >= 0) o.inject_double_role_at = static_cast<roleswap::TimeUs>(inject_at * 1e6);
+    spec.home = home;
+    spec.away = away;
+    spec.options = options;
+    spec.chaos_name = chaos;
+    spec.record = record;
+    spec.html = html;
+    spec.frame_hz = frame_hz;
+    spec.breach_dir = breach_dir;
+    for (int i = 0; i < argc; ++i) spec.command_line += (i ? " " : "") + std::string(argv[i]);
+
+    if (matches > 0) {
+      if (json_out == "-") return cli::run_campaign(spec, matches, jobs, std::cout);
+      std::ofstream file(json_out);
+      if (!file) return bad_argument("cannot write '" + json_out + "'");
+      return cli::run_campaign(spec, matches, jobs, file);
+    }
+    bool stopped = false;
+    const nlohmann::json report = cli::run_match(spec, stopped);
     const std::string text = report.dump(2) + "\n";
     if (json_out == "-")
       std::cout << text;
@@ -106,7 +170,7 @@ int main(int argc, char** argv) {
             report["integrity"]["hitch_past_stop"].get<std::uint64_t>() >
         0)
       std::cerr << "roleswap-sim: integrity events occurred (see \"integrity\" in the report)\n";
-    return 0;
+    return stopped ? cli::kExitBreach : 0;
   } catch (const std::invalid_argument& e) {
     std::cerr << "roleswap-sim: " << e.what() << "\n";
     return 2;

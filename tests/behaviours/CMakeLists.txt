@@ -16,3 +16,6 @@ roleswap_add_test(behaviours_policy_tests
 roleswap_add_test(behaviours_controller_tests
   SOURCES controller_test.cpp
   LIBS roleswap::behaviours)
+roleswap_add_test(behaviours_feature_tests
+  SOURCES features_test.cpp
+  LIBS roleswap::behaviours)

@@ -108,6 +108,8 @@ class RobotController {
   Behaviour go_to(const Vec2& target_world, double speed, TimeUs now, RoleId playing);
   Behaviour look(TimeUs now, RoleId playing);  // face the ball if known, else search; back off from teammates
 
+  Vec2 avoid_teammates(Essential e, const Vec2& goal) const;  // with the feature switches applied
+  Vec2 avoid_teammates_as(RoleId as, Essential e, const Vec2& goal) const;
   void choose_homebase(RoleId role);
   const RoleSpeeds& speeds_for(RoleId role) const;
   double ball_distance() const;

@@ -114,6 +114,16 @@ struct PolicyParams {
   double cost_margin = 1.0;                 ///< m: the optimal assignment must save at least this much (chosen)
 };
 
+/// The collaboration of sections V and VI, one switch each, so that experiments can turn it off (all
+/// on is the 2001 team; all off with PolicyKind::none is the 2000-style team of paper VI.C).
+struct Features {
+  bool teammate_avoidance = true;     ///< V.A, VI.A: avoid teammates at all (off: drive through them)
+  bool hierarchical_avoidance = true; ///< VI.A: avoid by rank (off: every robot avoids every teammate)
+  bool ball_claiming = true;          ///< VI.B: have-ball claims (off: never claim, ignore teammates' claims)
+  bool goalie_support = true;         ///< VI.C, Fig. 4: the halfback covers the goal when the goalie leaves
+  bool offensive_support = true;      ///< VI.C: the player without the ball supports the one with it
+};
+
 /// Everything a controller is configured with.
 struct BehaviourParams {
   std::uint8_t team_size = 4;  ///< robots on the team, 4..16 (the middle-size league has 4)
@@ -124,6 +134,7 @@ struct BehaviourParams {
   CoordinationParams coordination{};
   GoalieSupportParams goalie_support{};
   PolicyParams policy{};
+  Features features{};
 };
 
 /// Why a parameter set is unusable, or nullptr when it is fine.
