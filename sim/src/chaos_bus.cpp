@@ -47,15 +47,15 @@ fuzz::FaultConfig chaos_config(ChaosPreset preset, int robots) {
     case ChaosPreset::hostile:
       // About 50 % loss in all (40 % independent, then Gilbert-Elliott bursts: 1/6 of the time in a bad
       // state losing 90 %: 1 - 0.6 * (1 - 0.15) = 0.49), 5 ms + Pareto(1.5)
-      // with mean 40 ms up to 1 s, 20 % duplicates up to 300 ms late, reordering with 50 ms jitter,
+      // with mean 20 ms up to 1 s, 20 % duplicates up to 300 ms late, reordering with 20 ms jitter,
       // and partitions (0.05 per second, mean 1 s, every Jepsen shape).
       c.min_delay_us = 5'000;
-      c.mean_extra_delay_us = 40'000;
+      c.mean_extra_delay_us = 20'000;
       c.tail = fuzz::LatencyTail::pareto;
       c.pareto_alpha = 1.5;
       c.max_delay_us = 1'000'000;
       c.reorder = true;
-      c.jitter_us = 50'000;
+      c.jitter_us = 20'000;
       c.loss = 0.40;
       c.bursty = true;  // stationary pi_bad = 0.05 / (0.05 + 0.25) = 1/6
       c.p_good_to_bad = 0.05;

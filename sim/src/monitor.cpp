@@ -40,7 +40,8 @@ InvariantMonitor::InvariantMonitor(int team_size, MonitorOptions options) : n_(t
 }
 
 void InvariantMonitor::record(const Breach& b) {
-  if (!breached()) first_breach_at_ = b.at;
+  if (!any_breach_) first_breach_at_ = b.at;
+  any_breach_ = true;
   if (report_.breaches.size() < MonitorReport::kMaxKept) report_.breaches.push_back(b);
 }
 

@@ -97,6 +97,7 @@ class InvariantMonitor {
   std::array<TimeUs, kMaxRobots> attempt_since_{};
   std::array<Attempt, kMaxRobots> attempt_{};
   TimeUs first_breach_at_ = 0;
+  bool any_breach_ = false;
 };
 
 }  // namespace roleswap::sim
