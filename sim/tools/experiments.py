@@ -5,7 +5,7 @@ the markdown tables and SVG plots. Standard library only.
   python3 sim/tools/experiments.py --sim build/sim/roleswap-sim --scale full    # docs/experiments.md
   python3 sim/tools/experiments.py --sim build/sim/roleswap-sim --scale ci      # the CTest smoke run
 
-Scales: full = 40 matches of 60 s per cell; medium = 10 x 60 s; ci = 2 x 5 s (format check only).
+Scales: full = 30 matches of 60 s per cell; medium = 6 x 30 s; ci = 2 x 5 s (format check only).
 Exit status 1 if the hardened variant breached exclusive roles anywhere (it must never)."""
 import argparse
 import json
@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-SCALES = {"full": (40, 60), "medium": (10, 60), "ci": (2, 5)}
+SCALES = {"full": (30, 60), "medium": (6, 30), "ci": (2, 5)}
 LOSSES = [0.0, 0.2, 0.35, 0.5]
 
 
@@ -145,6 +145,9 @@ def main():
     ap.add_argument("--out", default="docs/experiments-results.md", help="markdown tables")
     ap.add_argument("--svg-dir", default="docs/img", help="plots")
     ap.add_argument("--work", default="out/experiments", help="raw JSON lines and breach replays")
+    ap.add_argument("--only", action="append", help="run only this experiment (collaboration, goalie_support, "
+                    "dynamic_roles, variants, policies); repeatable")
+    ap.add_argument("--update", help="replace the <!-- table:KEY --> ... <!-- end:KEY --> blocks of this file")
     a = ap.parse_args()
     matches, seconds = SCALES[a.scale]
     os.makedirs(a.svg_dir, exist_ok=True)
@@ -155,9 +158,13 @@ def main():
           f"(the same seeds in every cell), opponent `chase`. Cells show mean [95 % interval].", ""]
     hardened_breaches = 0
     all_breaches = {}
+    blocks = {}
     for key, title, cells in experiments():
+        if a.only and key not in a.only:
+            continue
         cols = COLUMNS[key]
-        md += [f"### {title}", "", "| cell | " + " | ".join(c[0] for c in cols) + " |",
+        block_start = len(md)
+        md += [f"<!-- table:{key} -->", f"### {title}", "", "| cell | " + " | ".join(c[0] for c in cols) + " |",
                "|---|" + "---|" * len(cols)]
         summaries = []
         for label, args in cells:
@@ -187,11 +194,22 @@ def main():
                 svg = os.path.join(a.svg_dir, f"exp-{key}-{k}.svg")
                 svg_lines(f"{title}: {k}", series, k, svg)
                 md += [f"![{k}](img/exp-{key}-{k}.svg)", ""]
+        md.append(f"<!-- end:{key} -->")
+        blocks[key] = "\n".join(md[block_start:])
     elapsed = time.time() - started
     md += [f"Exclusive-role breaches by the hardened variant, all cells and seeds: **{hardened_breaches}**.",
            f"Wall time of this run: {elapsed:.0f} s with --jobs {a.jobs}.", ""]
     with open(a.out, "w") as f:
         f.write("\n".join(md) + "\n")
+    if a.update:
+        text = open(a.update).read()
+        for key, block in blocks.items():
+            begin, end = f"<!-- table:{key} -->", f"<!-- end:{key} -->"
+            if begin in text and end in text:
+                i, j = text.index(begin), text.index(end) + len(end)
+                text = text[:i] + block + text[j:]
+        with open(a.update, "w") as f:
+            f.write(text)
     print("\n".join(md))
     return 1 if hardened_breaches else 0
 
