@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include <time.h>
+
 #include <nlohmann/json.hpp>
 
 #include "roleswap/hash.hpp"
@@ -62,6 +64,7 @@ struct Match::Impl {
   std::vector<std::string> roles;
   std::vector<bool> role_known;
   std::vector<bool> kickoff_flag;
+  std::vector<bool> bumped;  // since the robot's last tick
   std::vector<std::vector<Message>> inbox;
   std::vector<RobotState> states;  // this step's robot states
   MatchReport report;
@@ -73,6 +76,7 @@ struct Match::Impl {
   TimeUs frame_period_us = 50'000;
   TimeUs next_frame = 0;
   double wall_seconds = 0;
+  double cpu_seconds = 0;
 };
 
 Match::Match(const MatchConfig& config, std::unique_ptr<TeamController> home,
@@ -109,6 +113,7 @@ Match::Match(const MatchConfig& config, std::unique_ptr<TeamController> home,
   m.roles.assign(static_cast<std::size_t>(total), "");
   m.role_known.assign(static_cast<std::size_t>(total), false);
   m.kickoff_flag.assign(static_cast<std::size_t>(total), true);
+  m.bumped.assign(static_cast<std::size_t>(total), false);
   m.inbox.resize(static_cast<std::size_t>(total));
   m.report.seed = config_.seed;
   for (std::size_t t = 0; t < 2; ++t) m.report.teams[t].name = teams_[t]->name();
@@ -150,6 +155,8 @@ void Match::attach_recorder(Recorder* recorder, double frame_period) {
 }
 
 bool Match::finished() const { return world_->time() + 1e-9 >= config_.seconds; }
+
+const std::string& Match::role(int robot) const { return impl_->roles.at(static_cast<std::size_t>(robot)); }
 
 Pose2 Match::odometry(int robot) const { return impl_->odo.at(static_cast<std::size_t>(robot)).estimate; }
 
@@ -210,7 +217,8 @@ void Match::step() {
       p.field = &f;
       p.robot = &rp;
       p.ball_in_scoop = w.ball_in_scoop(static_cast<int>(g), sp.scoop_depth_margin);
-      p.bumped = w.bumped(static_cast<int>(g));
+      p.bumped = m.bumped[g];
+      m.bumped[g] = false;
       p.kickoff = m.kickoff_flag[g];
       m.kickoff_flag[g] = false;
       // Camera: everything within range and field of view, with noise and misses.
@@ -259,7 +267,10 @@ void Match::step() {
 
   // --- Physics.
   w.step();
-  for (int i = 0; i < total; ++i) m.states[static_cast<std::size_t>(i)] = w.robot(i);
+  for (int i = 0; i < total; ++i) {
+    m.states[static_cast<std::size_t>(i)] = w.robot(i);
+    if (w.bumped(i)) m.bumped[static_cast<std::size_t>(i)] = true;
+  }
 
   // --- Odometry integration from the wheels' turning (slip goes unnoticed, as on the robot).
   for (int i = 0; i < total; ++i) {
@@ -400,10 +411,27 @@ void Match::step() {
   }
 }
 
+namespace {
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+}  // namespace
+
 void Match::run_for(double seconds) {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = thread_cpu_seconds();
   const std::uint64_t steps = static_cast<std::uint64_t>(std::llround(seconds / config_.world.physics.step));
-  for (std::uint64_t i = 0; i < steps; ++i) step();
+  stopped_ = false;
+  for (std::uint64_t i = 0; i < steps; ++i) {
+    step();
+    if (observer_ && !observer_(*this)) {
+      stopped_ = true;
+      break;
+    }
+  }
+  impl_->cpu_seconds += thread_cpu_seconds() - cpu_start;
   impl_->wall_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
@@ -417,6 +445,7 @@ MatchReport Match::report() const {
   r.sim_seconds = world_->time();
   r.wall_seconds = impl_->wall_seconds;
   r.real_time_factor = r.wall_seconds > 0 ? r.sim_seconds / r.wall_seconds : 0;
+  r.cpu_seconds = impl_->cpu_seconds;
   const double len = std::max(r.sim_seconds, 1e-12);
   for (std::size_t t = 0; t < 2; ++t) {
     r.teams[t].possession /= len;
@@ -466,6 +495,8 @@ nlohmann::json to_json(const MatchReport& r, const MatchConfig& config) {
       {"sim_seconds", r.sim_seconds},
       {"wall_seconds", r.wall_seconds},
       {"real_time_factor", r.real_time_factor},
+      {"cpu_seconds", r.cpu_seconds},
+      {"real_time_factor_cpu", r.cpu_seconds > 0 ? r.sim_seconds / r.cpu_seconds : 0.0},
       {"goals", per_team([](const TeamReport& t) { return t.goals; })},
       {"possession",
        {{"home", r.teams[0].possession}, {"away", r.teams[1].possession},

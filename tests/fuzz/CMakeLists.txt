@@ -1,1 +1,12 @@
 roleswap_add_test(fuzz_fault_model_tests SOURCES fault_model_test.cpp LIBS roleswap::faults)
+# The libFuzzer harnesses over their seed corpus, with any compiler (crashes and broken invariants abort).
+foreach(h IN LISTS ROLESWAP_FUZZ_HARNESSES)
+  add_test(NAME fuzz_corpus_${h} COMMAND roleswap-fuzz-corpus-${h} ${ROLESWAP_FUZZ_CORPUS}/${h})
+endforeach()
+# Inputs that once broke something (see each file's name and docs/fuzzing.md).
+add_test(NAME fuzz_regressions_node COMMAND roleswap-fuzz-corpus-node ${ROLESWAP_FUZZ_CORPUS}/../regressions)
+roleswap_add_test(fuzz_engine_tests SOURCES engine_test.cpp LIBS roleswap::fuzz)
+# The explorer's mutants (tests/model/mutants.hpp), once the model component is in the tree.
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/model/mutants.hpp)
+  target_include_directories(fuzz_engine_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/model)
+endif()

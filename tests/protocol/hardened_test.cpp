@@ -352,5 +352,102 @@ TEST(Hardened, PersistIsRequestedWheneverDurableStateChanges) {
   EXPECT_FALSE(out2.persist);
 }
 
+
+TEST(Hardened, DuplicateLockIsAcknowledgedAgain) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  const Message lock = team.copy_of(MsgType::lock, 1, 2);
+  team.deliver(static_cast<std::size_t>(team.find(MsgType::lock, 1, 2)));
+  team.drop_all([](const Message& m) { return m.type == MsgType::ack_lock; });  // the first ACKLOCK is lost
+  team.inject(lock);
+  EXPECT_GE(team.find(MsgType::ack_lock, 2, 1), 0);
+  EXPECT_EQ(team.node(2).phase(), Phase::locked);
+}
+
+TEST(Hardened, AckSwapWhileCommittingGetsTheOutcomeAgain) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  team.deliver_rounds(3);
+  const Message ack = team.copy_of(MsgType::ack_swap, 2, 1);
+  team.deliver_rounds(1);  // every ACKSWAP in: committing
+  ASSERT_EQ(team.node(1).phase(), Phase::committing);
+  team.drop_all([](const Message&) { return true; });
+  team.inject(ack);  // robot 2 asks again (its COMMIT was lost)
+  ASSERT_EQ(team.in_flight().size(), 1u);
+  EXPECT_EQ(team.in_flight()[0].msg.type, MsgType::commit);
+  EXPECT_EQ(team.in_flight()[0].msg.to, 2);
+}
+
+TEST(Hardened, BackoffIsPreemptedByAnotherRobotsLock) {
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  team.drop_all([](const Message&) { return true; });
+  team.fire_timer(1);
+  ASSERT_EQ(team.node(1).phase(), Phase::backoff);
+  EXPECT_EQ(team.initiate(1, paper_swap()), Reject::backing_off);
+  team.initiate(3, paper_swap());
+  team.deliver(static_cast<std::size_t>(team.find(MsgType::lock, 3, 1)));
+  EXPECT_EQ(team.node(1).phase(), Phase::locked);
+  const Event& last_abort = *std::find_if(team.events(1).rbegin(), team.events(1).rend(),
+                                          [](const Event& e) { return e.kind == EventKind::swap_aborted; });
+  EXPECT_EQ(last_abort.detail, static_cast<std::uint8_t>(AbortCause::preempted));
+  EXPECT_FALSE(last_abort.retry);
+  team.run_until_quiet();
+  EXPECT_EQ(team.holdings(), paper_swap());
+}
+
+TEST(Hardened, StaleNackMakesTheInitiatorNumberAboveItsTeammates) {
+  TestTeam team(four_robots());
+  // Robot 3 runs many attempts first, so its teammates' promises are far ahead of robot 1's counter.
+  for (int i = 0; i < 5; ++i) {
+    team.initiate(3, i % 2 ? TeamConfig::identity_assignment(4) : paper_swap());
+    team.run_until_quiet();
+  }
+  const std::uint32_t ahead = team.node(2).attempt().seq;
+  ASSERT_GE(ahead, 5u);
+  // Robot 1 heard all of that, so it numbers above it; a robot that did not (restarted with old
+  // durable state) is told by the NACKs and renumbers.
+  team.initiate(1, paper_swap());
+  EXPECT_GT(team.node(1).attempt().seq, ahead);
+  team.run_until_quiet();
+  EXPECT_EQ(team.holdings(), paper_swap());
+}
+
+
+TEST(Hardened, PromiseNeverGoesBackwardsAfterAFarJump) {
+  // Found by the libFuzzer node harness: a LOCK numbered far above everything heard was accepted,
+  // the Lamport counter refused the jump, and the robot's next own attempt was numbered below its
+  // promise. Now such a LOCK is refused, and own attempts are numbered above the promise.
+  TestTeam team(four_robots());
+  team.initiate(1, paper_swap());
+  Message far = team.copy_of(MsgType::lock, 1, 2);
+  far.attempt.seq = 1u << 25;
+  const NodeState before = team.node(2).state();
+  team.inject(far);
+  EXPECT_EQ(team.node(2).state(), before);
+  EXPECT_EQ(team.rejected(2, Reject::inconsistent), 1);
+  // A large but believable jump is accepted, and the next own attempt is numbered above it.
+  Message big = far;
+  big.attempt.seq = (1u << 24) - 5;
+  team.drop_all([](const Message&) { return true; });
+  team.inject(big);
+  ASSERT_EQ(team.node(2).phase(), Phase::locked);
+  team.fire_timer(2);
+  ASSERT_EQ(team.node(2).phase(), Phase::idle);
+  ASSERT_EQ(team.initiate(2, paper_swap()), Reject::none);
+  EXPECT_GT(team.node(2).attempt().seq, big.attempt.seq);
+}
+
+TEST(Hardened, RefusesToInitiateWhenNumbersAreExhausted) {
+  TeamConfig cfg = four_robots();
+  NodeState s = Node(cfg, 1, 1).state();
+  s.attempt = Attempt{UINT32_MAX, 0, 3};
+  s.seq = UINT32_MAX;
+  Node n(cfg, s);
+  Output out;
+  EXPECT_EQ(n.initiate(paper_swap(), 0, out), Reject::exhausted);
+  EXPECT_TRUE(out.messages.empty());
+}
+
 }  // namespace
 }  // namespace roleswap::testing
