@@ -22,9 +22,11 @@ namespace {
 
 namespace bh = roleswap::behaviours;
 
-// Pinned seeds (found with roleswap-sim --matches; see docs/experiments.md).
+// Pinned seeds, found with roleswap-sim --matches (any change to the simulator or the behaviours may
+// move them; re-find with e.g. roleswap-sim --home hammerheads --away chase --seconds 60 --chaos hostile
+// --variant paper-rollback --policy utility --matches 16 --jobs 2 --seed 200, "breaches" > 0).
 constexpr std::uint64_t kHardenedSeed = 1;
-constexpr std::uint64_t kRollbackSeed = 203;
+constexpr std::uint64_t kRollbackSeed = 210;
 constexpr double kRollbackSeconds = 60;
 
 Message msg(RobotId from, RobotId to, std::uint8_t tag) {
