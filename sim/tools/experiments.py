@@ -5,7 +5,7 @@ the markdown tables and SVG plots. Standard library only.
   python3 sim/tools/experiments.py --sim build/sim/roleswap-sim --scale full    # docs/experiments.md
   python3 sim/tools/experiments.py --sim build/sim/roleswap-sim --scale ci      # the CTest smoke run
 
-Scales: full = 30 matches of 60 s per cell; medium = 6 x 30 s; ci = 2 x 5 s (format check only).
+Scales: full = 30 matches of 60 s per cell; pilot = 12 x 45 s; medium = 6 x 30 s; ci = 2 x 5 s (format check only).
 Exit status 1 if the hardened variant breached exclusive roles anywhere (it must never)."""
 import argparse
 import json
@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-SCALES = {"full": (30, 60), "medium": (6, 30), "ci": (2, 5)}
+SCALES = {"full": (30, 60), "pilot": (12, 45), "medium": (6, 30), "ci": (2, 5)}
 LOSSES = [0.0, 0.2, 0.35, 0.5]
 
 
