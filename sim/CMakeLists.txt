@@ -38,6 +38,12 @@ roleswap_warnings(roleswap_sim_team)
 
 add_executable(roleswap-sim tools/roleswap_sim_main.cpp tools/campaign.cpp)
 target_link_libraries(roleswap-sim PRIVATE roleswap::sim roleswap::sim_team)
+# The DDS mode (protocol messages over real Cyclone DDS on loopback) when the transport is built.
+if(TARGET roleswap::transport)
+  target_sources(roleswap-sim PRIVATE src/dds_bus.cpp)
+  target_link_libraries(roleswap-sim PRIVATE roleswap::transport)
+  target_compile_definitions(roleswap-sim PRIVATE ROLESWAP_SIM_DDS=1)
+endif()
 if(TARGET CLI11::CLI11)
   target_link_libraries(roleswap-sim PRIVATE CLI11::CLI11)
 endif()

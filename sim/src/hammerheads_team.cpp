@@ -152,6 +152,7 @@ HammerheadsTeam::HammerheadsTeam(int size, std::uint64_t seed, const Hammerheads
   } else {
     bus_ = std::make_unique<PerfectBus>(size);
   }
+  if (options.wrap_bus && !options.style_2000) bus_ = options.wrap_bus(cfg_, std::move(bus_), seed);
 
   bh::BehaviourParams bp;
   bp.team_size = n;

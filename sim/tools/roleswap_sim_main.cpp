@@ -19,6 +19,9 @@
 #include "roleswap/sim/hammerheads.hpp"
 #include "roleswap/sim/match.hpp"
 #include "roleswap/sim/recorder.hpp"
+#ifdef ROLESWAP_SIM_DDS
+#include "roleswap/sim/dds_bus.hpp"
+#endif
 
 namespace {
 
@@ -50,6 +53,8 @@ int main(int argc, char** argv) {
   std::string stop_on_breach = "auto", breach_dir = ".";
   double loss = -1, lock_bound = 20, inject_at = -1;
   int matches = 0, jobs = 1;
+  bool dds = false;
+  std::uint32_t dds_domain = 0;
   app.add_option("--seconds", seconds, "simulated match length in seconds")->check(CLI::Range(0.0, 36000.0));
   app.add_option("--seed", seed, "match seed (every random stream derives from it); --matches uses seed, seed+1, ...");
   app.add_option("--home", home, "home team (see --list-teams)");
@@ -87,6 +92,10 @@ int main(int argc, char** argv) {
   app.add_option("--lock-bound", lock_bound, "seconds a robot may stay in one protocol attempt")->check(CLI::Range(0.1, 3600.0));
   app.add_option("--inject-double-role", inject_at, "testing aid: forge a double role at this time (s)")
       ->check(CLI::Range(0.0, 36000.0));
+  app.add_flag("--dds", dds,
+               "DDS mode: the Hammerheads' protocol messages over real Cyclone DDS on loopback (one participant "
+               "per robot, the transport's chaos decorator; needs the transport component); not deterministic");
+  app.add_option("--dds-domain", dds_domain, "DDS domain id of the DDS mode")->check(CLI::Range(0, 230));
   auto options = std::make_shared<HammerheadsOptions>();
   TeamRegistry& registry = TeamRegistry::instance();
   register_hammerheads_teams(registry, options);
@@ -156,6 +165,26 @@ int main(int argc, char** argv) {
     o.monitor.stop_on_breach = stop_on_breach == "on" || (stop_on_breach == "auto" && o.variant == roleswap::Variant::hardened);
     o.monitor.lock_bound_us = static_cast<roleswap::TimeUs>(lock_bound * 1e6);
     if (inject_at >= 0) o.inject_double_role_at = static_cast<roleswap::TimeUs>(inject_at * 1e6);
+    if (dds) {
+#ifdef ROLESWAP_SIM_DDS
+      if (matches > 0) return bad_argument("--dds plays one match (DDS participants are not forked)");
+      // The transport's decorator with the preset's numbers: loss (bursts folded in), duplicates,
+      // reordering, and latency min .. min + 2 x mean extra.
+      const roleswap::fuzz::FaultConfig& fc = *o.chaos;
+      roleswap::transport::ChaosOptions co;
+      co.loss = fc.bursty ? 1 - (1 - fc.loss) * (1 - fc.p_good_to_bad / (fc.p_good_to_bad + fc.p_bad_to_good) * fc.loss_bad) : fc.loss;
+      co.duplicate = fc.dup;
+      co.reorder = fc.reorder ? 0.1 : 0.0;
+      co.delay_min_us = fc.min_delay_us;
+      co.delay_max_us = fc.min_delay_us + 2 * fc.mean_extra_delay_us + fc.jitter_us;
+      o.wrap_bus = [co, dds_domain](const roleswap::TeamConfig& cfg, std::unique_ptr<MessageBus> inner,
+                                    std::uint64_t team_seed) -> std::unique_ptr<MessageBus> {
+        return std::make_unique<DdsBus>(cfg, std::move(inner), co, team_seed, dds_domain);
+      };
+#else
+      return bad_argument("--dds needs the transport component (configure with -DROLESWAP_BUILD_TRANSPORT=ON)");
+#endif
+    }
     spec.home = home;
     spec.away = away;
     spec.options = options;

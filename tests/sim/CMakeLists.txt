@@ -13,6 +13,9 @@ add_dependencies(sim_viewer_tests roleswap-sim)
 roleswap_add_test(sim_chaos_tests SOURCES chaos_tests.cpp LIBS roleswap::sim_team)
 target_compile_definitions(sim_chaos_tests PRIVATE ROLESWAP_SIM_CLI="$<TARGET_FILE:roleswap-sim>")
 add_dependencies(sim_chaos_tests roleswap-sim)
+if(TARGET roleswap::transport)
+  target_compile_definitions(sim_chaos_tests PRIVATE ROLESWAP_SIM_DDS=1)
+endif()
 
 # The experiment suite at its smallest scale (2 matches of 5 s per cell): the tables and plots of
 # docs/experiments.md are made, and the hardened variant shows no exclusive-role breach.

@@ -314,3 +314,26 @@ TEST(Cli, ABreachStopsTheRunWithTheTickTheSeedAndAReplay) {
 
 }  // namespace
 }  // namespace roleswap::sim
+
+#ifdef ROLESWAP_SIM_DDS
+namespace roleswap::sim {
+namespace {
+// The DDS mode: the protocol over real Cyclone DDS on loopback (the transport's loopback-only
+// configuration), one participant per robot. Without chaos it commits the same swaps as the sim bus.
+TEST(Dds, ProtocolOverRealDdsCommitsSwapsWithoutABreach) {
+  const auto out = scratch() / "dds.json";
+  ASSERT_EQ(run_cli("--home hammerheads --away chase --seconds 30 --seed 3 --chaos none --policy utility --dds "
+                    "--dds-domain 71 --json " + out.string()),
+            0);
+  std::ifstream in(out);
+  const auto r = nlohmann::json::parse(in);
+  EXPECT_GT(r["teams"]["home"]["swaps"]["committed"].get<int>(), 0);
+  EXPECT_EQ(r["breaches"], 0);
+  const auto& p = r["hammerheads"]["home"]["protocol"];
+  EXPECT_GT(p["received"].get<int>(), 0);
+  EXPECT_EQ(p["decode_rejected"], 0);
+  EXPECT_EQ(run_cli("--home hammerheads --seconds 1 --dds --matches 2"), 2);
+}
+}  // namespace
+}  // namespace roleswap::sim
+#endif
