@@ -14,12 +14,23 @@ set_target_properties(roleswap_transport_types PROPERTIES POSITION_INDEPENDENT_C
 
 add_library(roleswap_transport
   src/dds.cpp src/names.cpp src/codec.cpp src/team.cpp src/driver.cpp src/monitor.cpp src/cli.cpp
-  src/coordination.cpp)
+  src/coordination.cpp src/security.cpp)
 add_library(roleswap::transport ALIAS roleswap_transport)
 target_include_directories(roleswap_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roleswap_transport
   PUBLIC roleswap::protocol roleswap_transport_types CycloneDDS::ddsc nlohmann_json::nlohmann_json)
 roleswap_warnings(roleswap_transport)
+# Cyclone's DDS Security plugins: Debian ships them in a private directory the loader does not
+# search, so the security configuration names them by full path (security.hpp).
+find_library(ROLESWAP_DDS_SECURITY_AUTH dds_security_auth
+  HINTS ${CMAKE_LIBRARY_ARCHITECTURE} PATH_SUFFIXES libddsc0debian ${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian)
+if(ROLESWAP_DDS_SECURITY_AUTH)
+  get_filename_component(ROLESWAP_DDS_SECURITY_PLUGIN_DIR "${ROLESWAP_DDS_SECURITY_AUTH}" DIRECTORY)
+  set_source_files_properties(src/security.cpp PROPERTIES
+    COMPILE_DEFINITIONS "ROLESWAP_DDS_SECURITY_PLUGIN_DIR=\"${ROLESWAP_DDS_SECURITY_PLUGIN_DIR}\"")
+else()
+  message(WARNING "Cyclone DDS Security plugins not found: --secure relies on the loader's search path")
+endif()
 
 add_executable(roleswap-robot tools/robot_main.cpp)
 target_link_libraries(roleswap-robot PRIVATE roleswap::transport)

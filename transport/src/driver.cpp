@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <bit>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include "roleswap/transport/dds.hpp"
 #include "roleswap/transport/names.hpp"
 #include "roleswap/transport/qos.hpp"
+#include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
 
 namespace roleswap::transport {
@@ -88,6 +90,7 @@ struct Driver::Impl {
   Node node;
   Output out;
   DriverStats stats;
+  Roster roster;  // HMAC mode: refuses earlier incarnations of a sender
 
   // DDS, parents first (deleted in reverse order).
   dds::Participant participant;
@@ -143,7 +146,7 @@ struct Driver::Impl {
 
   explicit Impl(DriverOptions o)
       : opt(std::move(o)), cfg(validated(opt)), rng(opt.seed ^ 0xD1B54A32D192ED03ull),
-        chaos(opt.chaos, opt.chaos_seed), node(make_node(opt, cfg, durable_file, restored_flag)),
+        chaos(opt.chaos, opt.chaos_seed), node(make_node(opt, cfg, durable_file, restored_flag)), roster(cfg.robots),
         participant(opt.domain_id, compose_config(opt.dds_config, opt.dds_config_add)), stop_condition(participant),
         wake_condition(participant), waitset(participant) {
     const std::string partition = team_partition(cfg.team_id);
@@ -270,15 +273,38 @@ struct Driver::Impl {
       std::uint16_t mask = robot_bit(due[i].to);
       std::size_t j = i + 1;
       while (j < due.size() && same_but_receiver(due[i], due[j])) mask |= robot_bit(due[j++].to);
-      const ProtocolSample s = to_sample(due[i], mask, cfg.robots);
-      const bool single = (mask & (mask - 1)) == 0;
-      const dds_entity_t writer = single ? direct_writers[due[i].to].get() : protocol_writer.get();
-      if (dds_write(writer, &s) < 0)
-        ++stats.write_errors;
-      else
-        ++stats.samples_written;
+      if (opt.team_key) {
+        // At most kMaxTagsPerSample receivers per sample: one tag each fits in `auth`.
+        while (mask != 0) {
+          std::uint16_t part = 0;
+          for (std::size_t k = 0; k < kMaxTagsPerSample && mask != 0; ++k) {
+            const std::uint16_t low = static_cast<std::uint16_t>(mask & -mask);
+            part = static_cast<std::uint16_t>(part | low);
+            mask = static_cast<std::uint16_t>(mask & ~low);
+          }
+          write_sample(due[i], part);
+        }
+      } else {
+        write_sample(due[i], mask);
+      }
       i = j;
     }
+  }
+
+  void write_sample(const Message& m, std::uint16_t mask) {
+    ProtocolSample s = to_sample(m, mask, cfg.robots);
+    SampleTags tags;
+    if (opt.team_key) {
+      tags = make_tags(m, mask, cfg.robots, *opt.team_key);
+      attach_tags(s, tags);
+    }
+    const bool single = (mask & (mask - 1)) == 0;
+    const dds_entity_t writer =
+        single ? direct_writers[static_cast<std::size_t>(std::countr_zero(mask))].get() : protocol_writer.get();
+    if (dds_write(writer, &s) < 0)
+      ++stats.write_errors;
+    else
+      ++stats.samples_written;
   }
 
   static std::string role_name(RoleId r) {
@@ -401,10 +427,18 @@ struct Driver::Impl {
       if (batch.size() == 0) return;
       for (std::size_t i = 0; i < batch.size(); ++i) {
         if (!batch.valid(i)) continue;
-        const Decoded d = from_sample(batch[i], cfg, opt.self);
+        const Decoded d = opt.team_key ? from_authenticated_sample(batch[i], cfg, opt.self, *opt.team_key)
+                                       : from_sample(batch[i], cfg, opt.self);
         if (!d.ok()) {
           ++stats.rejected[to_string(d.error)];
           continue;
+        }
+        if (opt.team_key) {
+          const RosterVerdict v = roster.admit(d.message);
+          if (v != RosterVerdict::admitted) {
+            ++stats.rejected[to_string(v)];
+            continue;
+          }
         }
         ++stats.received;
         if (d.message.type == MsgType::swap) known = d.message.plan;
@@ -568,6 +602,7 @@ nlohmann::json Driver::report() const {
   j["team"] = d.cfg.team_id;
   j["robots"] = d.cfg.robots;
   j["variant"] = to_string(d.cfg.variant);
+  j["hmac"] = d.opt.team_key.has_value();
   j["seed"] = d.opt.seed;
   j["domain"] = d.opt.domain_id;
   j["incarnation"] = d.node.incarnation();

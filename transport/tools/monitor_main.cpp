@@ -7,6 +7,7 @@
 
 #include "roleswap/transport/cli.hpp"
 #include "roleswap/transport/monitor.hpp"
+#include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
 
 using namespace roleswap;
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML file (default: built-in loopback configuration)");
   std::vector<std::string> dds_config_add;
   app.add_option("--dds-config-add", dds_config_add, "XML file added to that configuration (repeatable)");
+  std::string secure_dir;
+  app.add_option("--secure", secure_dir, "DDS Security: team directory made by scripts/make-team-keys.sh (uses DIR/monitor)");
   app.add_flag("-q,--quiet", quiet, "no log on stderr");
   try {
     app.parse(argc, argv);
@@ -41,6 +44,12 @@ int main(int argc, char** argv) {
   o.domain_id = static_cast<std::uint32_t>(domain);
   o.dds_config = dds_config;
   o.dds_config_add = dds_config_add;
+  try {
+    if (!secure_dir.empty()) o.dds_config_add.push_back(security_config(secure_dir, "monitor"));
+  } catch (const std::exception& e) {
+    std::cerr << "roleswap-monitor: " << e.what() << "\n";
+    return 2;
+  }
   o.run_for_us = seconds > 0 ? static_cast<std::int64_t>(seconds * 1e6) : -1;
   const std::string prefix = "[monitor team " + std::to_string(team) + "] ";
   if (!quiet) o.log = [prefix](const std::string& s) { std::fprintf(stderr, "%s%s\n", prefix.c_str(), s.c_str()); };

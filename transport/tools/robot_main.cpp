@@ -7,6 +7,7 @@
 #include "roleswap/transport/cli.hpp"
 #include "roleswap/transport/dds.hpp"
 #include "roleswap/transport/driver.hpp"
+#include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
 
 using namespace roleswap;
@@ -61,6 +62,10 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML file (default: built-in loopback configuration)");
   std::vector<std::string> dds_config_add;
   app.add_option("--dds-config-add", dds_config_add, "XML file added to that configuration (repeatable)");
+  std::string secure_dir, team_key_path;
+  app.add_option("--secure", secure_dir,
+                 "DDS Security: team directory made by scripts/make-team-keys.sh (uses DIR/robot<ID>)");
+  app.add_option("--team-key", team_key_path, "HMAC mode: tag and verify every protocol sample with this 32-byte key");
   app.add_flag("-q,--quiet", quiet, "no log on stderr");
   try {
     app.parse(argc, argv);
@@ -95,6 +100,14 @@ int main(int argc, char** argv) {
   o.domain_id = static_cast<std::uint32_t>(domain);
   o.dds_config = dds_config;
   o.dds_config_add = dds_config_add;
+  try {
+    // Added to the loopback (or --dds-config) configuration, never instead of it.
+    if (!secure_dir.empty())
+      o.dds_config_add.push_back(security_config(secure_dir, robot_identity(static_cast<RobotId>(id))));
+    if (!team_key_path.empty()) o.team_key = load_team_key(team_key_path);
+  } catch (const std::exception& e) {
+    return usage_error(e.what());
+  }
   o.chaos.loss = loss;
   o.chaos.duplicate = duplicate;
   o.chaos.reorder = reorder;

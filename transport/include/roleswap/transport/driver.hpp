@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "roleswap/auth.hpp"
 #include "roleswap/config.hpp"
 #include "roleswap/node.hpp"
 #include "roleswap/transport/chaos.hpp"
@@ -42,6 +43,7 @@ struct DriverOptions {
   bool fsync = false;                  ///< fsync each durable write (survive power loss, not only crashes)
   bool rejoin = false;                 ///< start as a restarted robot (role-less) even without state
   TimeUs position_period_us = 0;       ///< publish Fig. 3 position messages this often (0 = never)
+  std::optional<TeamKey> team_key;     ///< HMAC mode (security.hpp): tag every sample, verify every one
   std::function<void(const std::string&)> log;  ///< role changes, swap outcomes; null = silent
 };
 
