@@ -14,3 +14,17 @@ add_dependencies(transport_process_tests roleswap-robot roleswap-monitor)
 roleswap_add_test(transport_in_process_tests SOURCES in_process_tests.cpp LIBS roleswap::transport)
 target_compile_definitions(transport_in_process_tests PRIVATE
   ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
+
+# Security (docs/security.md): DDS Security teams and intruders, and the HMAC mode against an
+# intruder process. Domain ids 120..140; credentials are made per test in a temporary directory.
+add_executable(roleswap-test-intruder hmac_intruder.cpp)
+target_link_libraries(roleswap-test-intruder PRIVATE roleswap::transport)
+roleswap_warnings(roleswap-test-intruder)
+roleswap_add_test(transport_security_tests SOURCES security_tests.cpp LIBS roleswap::transport)
+target_compile_definitions(transport_security_tests PRIVATE
+  ROLESWAP_ROBOT_PATH="$<TARGET_FILE:roleswap-robot>"
+  ROLESWAP_MONITOR_PATH="$<TARGET_FILE:roleswap-monitor>"
+  ROLESWAP_INTRUDER_PATH="$<TARGET_FILE:roleswap-test-intruder>"
+  ROLESWAP_KEYS_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/make-team-keys.sh"
+  ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
+add_dependencies(transport_security_tests roleswap-robot roleswap-monitor roleswap-test-intruder)

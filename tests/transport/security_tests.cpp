@@ -1,0 +1,248 @@
+// Team-only communication (docs/security.md), with real processes on loopback: a DDS Security team
+// and three kinds of outsider (another CA, no security, a valid certificate without a grant), and
+// the HMAC mode against an intruder process. Each test has its own domain id (120..140) and its own
+// freshly made credentials in a temporary directory: keys never land in the repository.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "roleswap/transport/process.hpp"
+#include "roleswap/transport/security.hpp"
+
+using namespace roleswap;
+using namespace roleswap::transport;
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+namespace {
+
+class SecurityTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 1);
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::temp_directory_path() /
+           ("roleswap-security-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) std::filesystem::remove_all(dir_);
+    else std::fprintf(stderr, "logs and reports kept in %s\n", dir_.c_str());
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  std::string make_keys(int team, const std::string& name) {
+    const std::string out = path(name);
+    const std::string cmd = std::string("sh '") + ROLESWAP_KEYS_SCRIPT + "' --team " + std::to_string(team) +
+                            " --robots 4 --out '" + out + "' >/dev/null";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return out;
+  }
+
+  ChildProcess robot(int domain, int id, std::vector<std::string> extra, const std::string& name) {
+    std::vector<std::string> args = {ROLESWAP_ROBOT_PATH, "--domain", std::to_string(domain), "--team", "1",
+                                     "--id", std::to_string(id), "--robots", "4", "--json", path(name + ".json")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return ChildProcess(args, path(name + ".log"));
+  }
+  ChildProcess monitor(int domain, double seconds, std::vector<std::string> extra) {
+    std::vector<std::string> args = {ROLESWAP_MONITOR_PATH, "--domain", std::to_string(domain), "--team", "1",
+                                     "--robots", "4", "--seconds", std::to_string(seconds), "--json",
+                                     path("monitor.json")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return ChildProcess(args, path("monitor.log"));
+  }
+  json report(const std::string& name) const {
+    std::ifstream in(path(name + ".json"));
+    if (!in) return nullptr;
+    return json::parse(in, nullptr, false);
+  }
+  static std::uint64_t count(const json& reasons, const std::string& reason) {
+    return reasons.contains(reason) ? reasons[reason].get<std::uint64_t>() : 0;
+  }
+  static std::vector<std::string> team_args(int id, std::vector<std::string> more) {
+    std::vector<std::string> a = {"--initiate-every", std::to_string(150 + 23 * id), "--seconds", "6",
+                                  "--initiate-for", "4"};
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  }
+
+  // Runs a secure team of four (and a secure monitor) beside `outsider`, and checks that the team
+  // swapped, nothing was rejected, no role was ever held twice and the outsider matched nobody.
+  void expect_team_unaffected(int domain, const std::string& keys, std::vector<std::string> outsider_args,
+                              bool outsider_may_fail_to_start) {
+    auto mon = monitor(domain, 7.5, {"--secure", keys});
+    std::vector<ChildProcess> team;
+    for (int id = 0; id < 4; ++id) team.push_back(robot(domain, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
+    std::vector<std::string> oa = {"--initiate-every", "100", "--seconds", "5", "--wait-peers-ms", "1500"};
+    oa.insert(oa.end(), outsider_args.begin(), outsider_args.end());
+    auto outsider = robot(domain, 1, oa, "outsider");
+    for (auto& r : team) EXPECT_EQ(r.wait(30s), 0);
+    EXPECT_EQ(mon.wait(30s), 0);
+    const int outsider_rc = outsider.wait(30s);
+
+    std::uint64_t committed = 0;
+    std::set<int> roles;
+    for (int id = 0; id < 4; ++id) {
+      const json r = report("r" + std::to_string(id));
+      ASSERT_FALSE(r.is_null());
+      committed += r["swaps"]["committed"].get<std::uint64_t>();
+      EXPECT_TRUE(r["messages"]["rejected"].empty()) << r["messages"]["rejected"];
+      EXPECT_FALSE(r["startup_ms"].is_null()) << "robot " << id << " did not match its team";
+      if (!r["role"].is_null()) {
+        EXPECT_TRUE(roles.insert(r["role"].get<int>()).second);
+      }
+    }
+    EXPECT_GE(committed, 4u);
+    const json m = report("monitor");
+    ASSERT_FALSE(m.is_null());
+    EXPECT_EQ(m["conflicts"].get<int>(), 0);
+
+    const json o = report("outsider");
+    if (outsider_may_fail_to_start && o.is_null()) {
+      EXPECT_NE(outsider_rc, 0);  // refused by access control at entity creation
+      return;
+    }
+    EXPECT_EQ(outsider_rc, 0);
+    ASSERT_FALSE(o.is_null());
+    EXPECT_TRUE(o["startup_ms"].is_null()) << "the outsider matched the team";
+    EXPECT_EQ(o["messages"]["received"].get<int>(), 0) << "the outsider received team traffic";
+    EXPECT_EQ(o["swaps"]["committed"].get<int>(), 0);
+  }
+
+  std::filesystem::path dir_;
+};
+
+}  // namespace
+
+TEST_F(SecurityTest, ConfigurationNamesEveryFileAndMissingFilesAreReported) {
+  const std::string keys = make_keys(1, "keys");
+  const std::string xml = security_config(keys, robot_identity(2));
+  for (const char* part : {"robot2/cert.pem", "robot2/key.pem", "robot2/permissions.p7s", "identity_ca.pem",
+                           "permissions_ca.pem", "governance.p7s", "dds_security_auth", "dds_security_ac",
+                           "dds_security_crypto"})
+    EXPECT_NE(xml.find(part), std::string::npos) << part;
+  EXPECT_THROW(security_config(keys, "robot9"), std::runtime_error);
+  EXPECT_THROW(load_team_key(keys + "/governance.p7s"), std::runtime_error);
+  EXPECT_NO_THROW(load_team_key(keys + "/team.key"));
+  // The governance document asks for what docs/security.md promises.
+  std::ifstream g(keys + "/governance.p7s");
+  const std::string gov((std::istreambuf_iterator<char>(g)), std::istreambuf_iterator<char>());
+  for (const char* want : {"<allow_unauthenticated_participants>false", "<enable_join_access_control>true",
+                           "<discovery_protection_kind>ENCRYPT", "<data_protection_kind>ENCRYPT"})
+    EXPECT_NE(gov.find(want), std::string::npos) << want;
+  // A bad --secure directory is a clear usage error, before DDS starts.
+  ChildProcess bad({ROLESWAP_ROBOT_PATH, "--id", "0", "--secure", path("nowhere")}, path("bad.log"));
+  EXPECT_EQ(bad.wait(10s), 2);
+}
+
+TEST_F(SecurityTest, SecureTeamSwapsAndTheSecureMonitorSeesNoConflict) {
+  const std::string keys = make_keys(1, "keys");
+  // The outsider here is a second copy of robot 1's own credentials' team with no security at all:
+  // see the dedicated tests below; this one only needs the team.
+  auto mon = monitor(120, 7.5, {"--secure", keys});
+  std::vector<ChildProcess> team;
+  for (int id = 0; id < 4; ++id) team.push_back(robot(120, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
+  for (auto& r : team) EXPECT_EQ(r.wait(30s), 0);
+  EXPECT_EQ(mon.wait(30s), 0);
+  std::uint64_t committed = 0;
+  for (int id = 0; id < 4; ++id) {
+    const json r = report("r" + std::to_string(id));
+    ASSERT_FALSE(r.is_null());
+    committed += r["swaps"]["committed"].get<std::uint64_t>();
+    EXPECT_TRUE(r["messages"]["rejected"].empty()) << r["messages"]["rejected"];
+  }
+  EXPECT_GE(committed, 4u);
+  const json m = report("monitor");
+  ASSERT_FALSE(m.is_null());
+  EXPECT_EQ(m["conflicts"].get<int>(), 0);
+  EXPECT_GT(m["announcements"].get<int>(), 0) << m.dump();
+}
+
+TEST_F(SecurityTest, ParticipantWithAnotherTeamsCertificateIsNeverMatched) {
+  const std::string keys = make_keys(1, "keys");
+  const std::string foreign = make_keys(1, "foreign");  // same team number, another pair of CAs
+  expect_team_unaffected(121, keys, {"--secure", foreign}, false);
+}
+
+TEST_F(SecurityTest, ParticipantWithoutSecurityIsNeverMatched) {
+  const std::string keys = make_keys(1, "keys");
+  expect_team_unaffected(122, keys, {}, false);
+}
+
+TEST_F(SecurityTest, ValidCertificateWithoutAGrantIsNeverMatched) {
+  const std::string keys = make_keys(1, "keys");
+  // A copy of the team's credentials whose robot 1 has a correctly signed grant for another team's
+  // partitions only: authenticated by the team's CA, but allowed nothing on team 1.
+  const std::string nogrant = path("nogrant");
+  std::filesystem::copy(keys, nogrant, std::filesystem::copy_options::recursive);
+  const std::string cmd = "sed -i 's/roleswap\\.team\\.1/roleswap.team.99/g' '" + nogrant +
+                          "/robot1/permissions.xml' && openssl smime -sign -text -in '" + nogrant +
+                          "/robot1/permissions.xml' -out '" + nogrant + "/robot1/permissions.p7s' -signer '" +
+                          keys + "/permissions_ca.pem' -inkey '" + keys + "/ca/permissions_ca_key.pem'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  expect_team_unaffected(123, keys, {"--secure", nogrant}, true);
+}
+
+TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples) {
+  const std::string keys = make_keys(1, "keys");
+  const int domain = 124;
+  auto mon = monitor(domain, 8.5, {});
+  std::vector<ChildProcess> team;
+  for (int id = 0; id < 4; ++id)
+    team.push_back(robot(domain, id,
+                         {"--initiate-every", std::to_string(150 + 23 * id), "--seconds", "7", "--initiate-for", "6",
+                          "--team-key", keys + "/team.key"},
+                         "r" + std::to_string(id)));
+  ChildProcess intruder({ROLESWAP_INTRUDER_PATH, "--domain", std::to_string(domain), "--team", "1", "--robots", "4",
+                         "--listen", "3", "--per-kind", "25", "--seed", "9", "--json", path("intruder.json")},
+                        path("intruder.log"));
+  EXPECT_EQ(intruder.wait(30s), 0);
+  for (auto& r : team) EXPECT_EQ(r.wait(30s), 0);
+  EXPECT_EQ(mon.wait(30s), 0);
+
+  const json sent = report("intruder");
+  ASSERT_FALSE(sent.is_null());
+  std::uint64_t committed = 0;
+  std::uint64_t bad_tag = 0, truncated = 0, sent_bad_tag = 0, sent_truncated = 0;
+  for (int id = 0; id < 4; ++id) {
+    const json r = report("r" + std::to_string(id));
+    ASSERT_FALSE(r.is_null());
+    EXPECT_TRUE(r["hmac"].get<bool>());
+    committed += r["swaps"]["committed"].get<std::uint64_t>();
+    const json& rej = r["messages"]["rejected"];
+    const auto to_me = [&](const char* kind) {
+      return sent.contains(kind) ? sent[kind][static_cast<std::size_t>(id)].get<std::uint64_t>() : 0;
+    };
+    // Every forged, bit-flipped and tag-flipped sample fails its tag; no genuine one ever does, so
+    // the counters can be at most what the intruder sent (best-effort delivery may lose some).
+    const std::uint64_t want_bad_tag = to_me("forged") + to_me("bit_flipped") + to_me("tag_flipped");
+    EXPECT_LE(count(rej, "bad-tag"), want_bad_tag) << rej;
+    EXPECT_LE(count(rej, "truncated"), to_me("truncated")) << rej;
+    for (const auto& [reason, n] : rej.items())
+      EXPECT_TRUE(reason == "bad-tag" || reason == "truncated") << "unexpected rejection " << reason << ": " << n;
+    bad_tag += count(rej, "bad-tag");
+    truncated += count(rej, "truncated");
+    sent_bad_tag += want_bad_tag;
+    sent_truncated += to_me("truncated");
+  }
+  // Loopback loses (almost) nothing: all but a handful were seen and refused.
+  EXPECT_GT(sent_bad_tag, 0u);
+  EXPECT_GE(bad_tag * 10, sent_bad_tag * 9) << bad_tag << " of " << sent_bad_tag;
+  EXPECT_GE(truncated * 10, sent_truncated * 9) << truncated << " of " << sent_truncated;
+  EXPECT_GE(committed, 4u);
+  // Replays carry valid tags: the protocol's attempt numbers refuse them (counted by the core as
+  // `refused`), and nothing they said was acted upon: no role was ever held twice.
+  const json m = report("monitor");
+  ASSERT_FALSE(m.is_null());
+  EXPECT_EQ(m["conflicts"].get<int>(), 0);
+}
