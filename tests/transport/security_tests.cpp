@@ -16,6 +16,7 @@
 
 #include "roleswap/transport/process.hpp"
 #include "roleswap/transport/security.hpp"
+#include "roleswap/transport/team.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -245,4 +246,63 @@ TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples)
   const json m = report("monitor");
   ASSERT_FALSE(m.is_null());
   EXPECT_EQ(m["conflicts"].get<int>(), 0);
+}
+
+namespace {
+TeamConfig four() { return paper_team(1, 4, Variant::hardened); }
+Message lock_from_0() {
+  Message m{};
+  m.type = MsgType::lock;
+  m.team = 1;
+  m.from = 0;
+  m.attempt = Attempt{7, 0, 0};
+  return m;
+}
+}  // namespace
+
+TEST(HmacSamples, EveryReceiverVerifiesItsOwnTagAndAlterationsAreRefused) {
+  TeamKey key;
+  for (std::size_t i = 0; i < key.bytes.size(); ++i) key.bytes[i] = static_cast<std::uint8_t>(i * 7 + 1);
+  const TeamConfig cfg = four();
+  const Message m = lock_from_0();
+  const std::uint16_t mask = 0b1110;
+  ProtocolSample s = to_sample(m, mask, 4);
+  SampleTags tags = make_tags(m, mask, 4, key);
+  ASSERT_EQ(tags.size, 3 * kTagSize);
+  attach_tags(s, tags);
+  // The core's config check is not the point here: only the sample-level decision is compared.
+  const auto plain = [&](RobotId r) {
+    ProtocolSample p = s;
+    p.auth._length = 0;
+    return from_sample(p, cfg, r);
+  };
+  for (RobotId r = 1; r < 4; ++r) {
+    const Decoded d = from_authenticated_sample(s, cfg, r, key);
+    EXPECT_EQ(d.error, plain(r).error) << int(r);
+  }
+  for (RobotId r = 1; r < 4; ++r) EXPECT_TRUE(from_authenticated_sample(s, cfg, r, key).ok()) << int(r);
+
+  TeamKey other = key;
+  other.bytes[0] ^= 1;
+  EXPECT_EQ(from_authenticated_sample(s, cfg, 1, other).error, DecodeError::bad_tag);
+  ProtocolSample flipped = s;
+  flipped.attempt_seq ^= 0x100;
+  EXPECT_EQ(from_authenticated_sample(flipped, cfg, 2, key).error, DecodeError::bad_tag);
+  ProtocolSample narrowed = s;  // drop robot 1 from the receivers: robot 2's tag is now read at the wrong rank
+  narrowed.to_mask = 0b1100;
+  narrowed.auth._length = 2 * kTagSize;
+  EXPECT_EQ(from_authenticated_sample(narrowed, cfg, 2, key).error, DecodeError::bad_tag);
+  ProtocolSample cut = s;
+  cut.auth._length = 3 * kTagSize - 1;
+  EXPECT_EQ(from_authenticated_sample(cut, cfg, 1, key).error, DecodeError::truncated);
+  ProtocolSample none = s;
+  none.auth._length = 0;
+  EXPECT_EQ(from_authenticated_sample(none, cfg, 1, key).error, DecodeError::truncated);
+  std::uint8_t longer[64] = {};
+  ProtocolSample extra = s;
+  extra.auth._buffer = longer;
+  extra.auth._length = 4 * kTagSize;
+  EXPECT_EQ(from_authenticated_sample(extra, cfg, 1, key).error, DecodeError::oversized);
+  // Without the HMAC mode, a tagged sample is refused (the field is reserved).
+  EXPECT_FALSE(from_sample(s, cfg, 1).ok());
 }
