@@ -66,6 +66,8 @@ int main(int argc, char** argv) {
   auto writer = dds::make_writer(publisher, topic, qos::protocol_writer());
 
   std::vector<Captured> captured;
+  std::size_t early = 0;  // samples captured in the first half: attempts long finished when replayed
+  const auto half = std::chrono::steady_clock::now() + std::chrono::duration<double>(listen_s / 2);
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(listen_s);
   while (std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -78,9 +80,10 @@ int main(int argc, char** argv) {
       c.s.auth._buffer = nullptr;
       captured.push_back(std::move(c));
     }
+    if (std::chrono::steady_clock::now() < half) early = captured.size();
   }
   std::fprintf(stderr, "[intruder] captured %zu genuine samples\n", captured.size());
-  if (captured.empty()) return 1;
+  if (captured.empty() || early == 0) return 1;
   for (int i = 0; i < 200 && dds::publication_matched(writer) < n; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
 
@@ -131,9 +134,9 @@ int main(int argc, char** argv) {
     cut.resize(k % 2 == 0 ? 0 : cut.size() - 8);
     publish(c.s, cut, "truncated");
   }
-  // Replays: genuine samples from the capture, verbatim (their tags verify).
+  // Replays: genuine samples from the first half of the capture, verbatim (their tags verify).
   for (int k = 0; k < per_kind; ++k) {
-    const Captured& r = pick();
+    const Captured& r = captured[rng.next() % early];
     publish(r.s, r.auth, "replayed");
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));

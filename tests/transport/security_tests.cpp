@@ -214,7 +214,7 @@ TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples)
   const json sent = report("intruder");
   ASSERT_FALSE(sent.is_null());
   std::uint64_t committed = 0;
-  std::uint64_t bad_tag = 0, truncated = 0, sent_bad_tag = 0, sent_truncated = 0;
+  std::uint64_t bad_tag = 0, truncated = 0, sent_bad_tag = 0, sent_truncated = 0, refused = 0, replayed = 0;
   for (int id = 0; id < 4; ++id) {
     const json r = report("r" + std::to_string(id));
     ASSERT_FALSE(r.is_null());
@@ -235,14 +235,19 @@ TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples)
     truncated += count(rej, "truncated");
     sent_bad_tag += want_bad_tag;
     sent_truncated += to_me("truncated");
+    for (const auto& [reason, n] : r["messages"]["refused"].items()) refused += n.get<std::uint64_t>();
+    replayed += to_me("replayed");
   }
   // Loopback loses (almost) nothing: all but a handful were seen and refused.
   EXPECT_GT(sent_bad_tag, 0u);
   EXPECT_GE(bad_tag * 10, sent_bad_tag * 9) << bad_tag << " of " << sent_bad_tag;
   EXPECT_GE(truncated * 10, sent_truncated * 9) << truncated << " of " << sent_truncated;
   EXPECT_GE(committed, 4u);
-  // Replays carry valid tags: the protocol's attempt numbers refuse them (counted by the core as
-  // `refused`), and nothing they said was acted upon: no role was ever held twice.
+  // Replays (of attempts long finished) carry valid tags: the protocol's attempt numbers refuse them,
+  // counted by the core under `refused` (with the few refusals of ordinary traffic), and nothing
+  // they said was acted upon: no role was ever held twice.
+  EXPECT_GT(replayed, 0u);
+  EXPECT_GE(refused * 10, replayed * 9) << refused << " refusals for " << replayed << " replays";
   const json m = report("monitor");
   ASSERT_FALSE(m.is_null());
   EXPECT_EQ(m["conflicts"].get<int>(), 0);
