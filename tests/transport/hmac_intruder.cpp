@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     s.auth._maximum = s.auth._length;
     s.auth._release = false;
     if (dds_write(writer.get(), &s) >= 0) count(kind, s.to_mask);
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));  // paced: best-effort readers keep up
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // paced: best-effort readers keep up
   };
   auto pick = [&]() -> const Captured& { return captured[rng.next() % captured.size()]; };
 
@@ -123,10 +123,12 @@ int main(int argc, char** argv) {
     ProtocolSample b = g.s;
     b.attempt_seq ^= 1u << (8 + k % 16);
     publish(b, g.auth, "bit_flipped");
-    // Tag-flipped: a genuine sample with one bit of its tag changed.
+    // Tag-flipped: a genuine sample with one bit changed in every receiver's tag (a receiver checks
+    // only its own tag: flipping one would leave the others a verbatim replay).
     const Captured& h = pick();
     auto tag = h.auth;
-    if (!tag.empty()) tag[static_cast<std::size_t>(k) % tag.size()] ^= static_cast<std::uint8_t>(1u << (k % 8));
+    for (std::size_t at = static_cast<std::size_t>(k) % kTagSize; at < tag.size(); at += kTagSize)
+      tag[at] ^= static_cast<std::uint8_t>(1u << (k % 8));
     publish(h.s, tag, "tag_flipped");
     // Truncated: the tags cut short, or no tags at all.
     const Captured& c = pick();

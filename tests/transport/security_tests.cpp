@@ -224,11 +224,11 @@ TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples)
     const auto to_me = [&](const char* kind) {
       return sent.contains(kind) ? sent[kind][static_cast<std::size_t>(id)].get<std::uint64_t>() : 0;
     };
-    // Every forged, bit-flipped and tag-flipped sample fails its tag; no genuine one ever does, so
-    // the counters can be at most what the intruder sent (best-effort delivery may lose some).
+    // Every forged, bit-flipped and tag-flipped sample fails its tag and every truncated one is
+    // short; no genuine one ever fails: the counters are exactly what the intruder sent this robot.
     const std::uint64_t want_bad_tag = to_me("forged") + to_me("bit_flipped") + to_me("tag_flipped");
-    EXPECT_LE(count(rej, "bad-tag"), want_bad_tag) << rej;
-    EXPECT_LE(count(rej, "truncated"), to_me("truncated")) << rej;
+    EXPECT_EQ(count(rej, "bad-tag"), want_bad_tag) << rej;
+    EXPECT_EQ(count(rej, "truncated"), to_me("truncated")) << rej;
     for (const auto& [reason, n] : rej.items())
       EXPECT_TRUE(reason == "bad-tag" || reason == "truncated") << "unexpected rejection " << reason << ": " << n;
     bad_tag += count(rej, "bad-tag");
@@ -238,10 +238,10 @@ TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples)
     for (const auto& [reason, n] : r["messages"]["refused"].items()) refused += n.get<std::uint64_t>();
     replayed += to_me("replayed");
   }
-  // Loopback loses (almost) nothing: all but a handful were seen and refused.
   EXPECT_GT(sent_bad_tag, 0u);
-  EXPECT_GE(bad_tag * 10, sent_bad_tag * 9) << bad_tag << " of " << sent_bad_tag;
-  EXPECT_GE(truncated * 10, sent_truncated * 9) << truncated << " of " << sent_truncated;
+  EXPECT_GT(sent_truncated, 0u);
+  EXPECT_EQ(bad_tag, sent_bad_tag);
+  EXPECT_EQ(truncated, sent_truncated);
   EXPECT_GE(committed, 4u);
   // Replays (of attempts long finished) carry valid tags: the protocol's attempt numbers refuse them,
   // counted by the core under `refused` (with the few refusals of ordinary traffic), and nothing
