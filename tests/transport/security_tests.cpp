@@ -148,8 +148,6 @@ TEST_F(SecurityTest, ConfigurationNamesEveryFileAndMissingFilesAreReported) {
 
 TEST_F(SecurityTest, SecureTeamSwapsAndTheSecureMonitorSeesNoConflict) {
   const std::string keys = make_keys(1, "keys");
-  // The outsider here is a second copy of robot 1's own credentials' team with no security at all:
-  // see the dedicated tests below; this one only needs the team.
   auto mon = monitor(120, 7.5, {"--secure", keys});
   std::vector<ChildProcess> team;
   for (int id = 0; id < 4; ++id) team.push_back(robot(120, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
