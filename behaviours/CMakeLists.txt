@@ -7,6 +7,7 @@ add_library(roleswap_behaviours STATIC
   src/coordination.cpp
   src/drive.cpp
   src/hungarian.cpp
+  src/localiser.cpp
   src/params.cpp
   src/policy.cpp
   src/schemas.cpp

@@ -1,5 +1,6 @@
 #include "roleswap/sim/hammerheads.hpp"
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <sstream>
@@ -7,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "roleswap/behaviours/localiser.hpp"
 #include "roleswap/behaviours/roles.hpp"
 #include "roleswap/sim/chaos_bus.hpp"
 #include "roleswap/sim/match.hpp"
@@ -134,6 +136,8 @@ struct HammerheadsTeam::Robot {
   bool claims = false;
   RobotId outranking_claim = kNoRobot;
   std::string shown_role = "none";
+  bh::Localiser localiser{0};
+  bool localised = false;
 };
 
 HammerheadsTeam::HammerheadsTeam(int size, std::uint64_t seed, const HammerheadsOptions& options)
@@ -177,6 +181,8 @@ HammerheadsTeam::HammerheadsTeam(int size, std::uint64_t seed, const Hammerheads
     robot.fixed_role = r == 0 ? bh::role::goalie : r == 1 ? bh::role::halfback : bh::role::forward;
     robot.last_role = role_of(id);
     robot.shown_role = std::string(bh::role_name(robot.last_role));
+    // Its own stream, so that the other streams' seeds stay what they were.
+    robot.localiser = bh::Localiser(SplitMix64(seed ^ 0x10CA1153EEDull).next() + static_cast<std::uint64_t>(r));
   }
 }
 
@@ -307,9 +313,25 @@ ControlOutput HammerheadsTeam::control(RobotId r, const Perception& p) {
   robot.last_odometry = p.odometry;
   robot.have_odometry = true;
 
-  robot.ball.update(p);
+  // Localisation: odometry corrected by sightings of the two goals (Monte Carlo; see localiser.hpp).
+  Perception lp = p;
+  if (options_.localise) {
+    const bh::Pose odo{bh::Vec2(p.odometry.x, p.odometry.y), p.odometry.theta};
+    if (p.kickoff || !robot.localised) {
+      robot.localiser.reset(odo, odo);  // placed at a known spot
+      robot.localised = true;
+    }
+    std::array<bh::LandmarkSighting, 2> seen;
+    std::size_t nseen = 0;
+    const double hl = p.field ? p.field->half_length() : FieldParams{}.half_length();
+    if (p.own_goal) seen[nseen++] = {bh::Vec2(-hl, 0.0), p.own_goal->range, p.own_goal->bearing};
+    if (p.opponent_goal) seen[nseen++] = {bh::Vec2(hl, 0.0), p.opponent_goal->range, p.opponent_goal->bearing};
+    const bh::Pose est = robot.localiser.update(odo, std::span(seen.data(), nseen));
+    lp.odometry = {est.position.x(), est.position.y(), est.heading};
+  }
+  robot.ball.update(lp);
   bh::Perception bp;
-  bp.pose = {bh::Vec2(p.odometry.x, p.odometry.y), p.odometry.theta};
+  bp.pose = {bh::Vec2(lp.odometry.x, lp.odometry.y), lp.odometry.theta};
   if (p.ball) {
     bp.ball.visible = true;
     bp.ball.range = p.ball->range;

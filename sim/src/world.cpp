@@ -248,8 +248,10 @@ void World::Impl::ground_contacts() {
       if (!sphere_ground(r.drive, drive_support[k], c)) continue;
       if (k < 2 && has_fwd) {
         // Driven wheel: along fdir1 the contact point must move at the wheel's surface speed.
-        c.surface.mode = dContactMu2 | dContactFDir1 | dContactMotion1 | dContactApprox1;
-        c.surface.mu = rp.wheel_mu;
+        // Along the wheel the force is the motor's limit (absolute: Approx1 only on the lateral
+        // direction), which lies below the traction limit: a blocked Cye stalls, it does not spin.
+        c.surface.mode = dContactMu2 | dContactFDir1 | dContactMotion1 | dContactApprox1_2;
+        c.surface.mu = rp.wheel_max_force;
         c.surface.mu2 = rp.wheel_mu;
         c.surface.motion1 = k == 0 ? r.act_left : r.act_right;
         c.fdir1[0] = fwd[0];
@@ -703,8 +705,19 @@ RobotState World::robot(int robot) const {
   const double vx = v[0] - w[2] * ry, vy = v[1] + w[2] * rx;
   s.speed = vx * c + vy * sn;
   s.yaw_rate = w[2];
-  s.wheel_left = r.act_left;
-  s.wheel_right = r.act_right;
+  // Encoders. Contact wheels: the wheel rolls without slipping and the motor gives way when the
+  // force it needs is over its limit, so a wheel turns as fast as its ground point moves along the
+  // heading (a stalled robot's encoders stop too). Sideways skid is not seen by any encoder.
+  {
+    const RobotParams& rp = config_.robot;
+    const double half = rp.wheel_track / 2;
+    // Ground points of the wheels: the axle centre -/+ half the track along the left normal.
+    const double lx = -sn * half, ly = c * half;
+    const double vlx = vx - w[2] * ly, vly = vy + w[2] * lx;    // left: axle + (lx, ly)
+    const double vrx = vx + w[2] * ly, vry = vy - w[2] * lx;    // right: axle - (lx, ly)
+    s.wheel_left = vlx * c + vly * sn;
+    s.wheel_right = vrx * c + vry * sn;
+  }
   if (r.axle[0]) {  // encoders: the wheels' turning relative to the drive unit
     s.wheel_left = dJointGetHingeAngleRate(r.axle[0]) * config_.robot.wheel_radius;
     s.wheel_right = dJointGetHingeAngleRate(r.axle[1]) * config_.robot.wheel_radius;

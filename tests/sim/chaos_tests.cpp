@@ -26,7 +26,7 @@ namespace bh = roleswap::behaviours;
 // move them; re-find with e.g. roleswap-sim --home hammerheads --away chase --seconds 60 --chaos hostile
 // --variant paper-rollback --policy utility --matches 16 --jobs 2 --seed 200, "breaches" > 0).
 constexpr std::uint64_t kHardenedSeed = 1;
-constexpr std::uint64_t kRollbackSeed = 210;
+constexpr std::uint64_t kRollbackSeed = 208;
 constexpr double kRollbackSeconds = 60;
 
 Message msg(RobotId from, RobotId to, std::uint8_t tag) {

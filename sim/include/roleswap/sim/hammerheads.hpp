@@ -52,6 +52,9 @@ struct HammerheadsOptions {
   /// so that the monitor's stop path can be exercised end to end. kNever: never.
   TimeUs inject_double_role_at = kNever;
   std::string name = "hammerheads";
+  /// Pose estimate: odometry corrected by goal sightings (behaviours::Localiser); false: raw
+  /// odometry, which drifts without bound once the wheels slip.
+  bool localise = true;
   /// Wraps the team's bus (the DDS mode: protocol messages over real DDS). Called once per team
   /// with the team config, the bus built from `chaos`, and the team seed; null: no wrapping.
   std::function<std::unique_ptr<MessageBus>(const TeamConfig&, std::unique_ptr<MessageBus>, std::uint64_t)> wrap_bus;

@@ -72,6 +72,10 @@ struct RobotParams {
   double max_wheel_speed = 0.91;   ///< m/s surface speed of a wheel (Cye top speed)
   double max_wheel_accel = 2.0;    ///< m/s^2, the motor's velocity ramp (estimate)
   double wheel_mu = 0.9;           ///< traction (rubber on carpet), both directions
+  /// N per driven wheel (contact model): the motor's force limit, below the traction limit (about
+  /// 0.9 x 25 N), so that a blocked Cye stalls instead of spinning its wheels, as the real one does
+  /// (its bump sensing is stall detection) and its odometry does not run on while it is stuck.
+  double wheel_max_force = 12.0;
   double wheel_mass = 0.3;         ///< kg, only for WheelModel::bodies
   double wheel_max_torque = 3.0;   ///< N m, only for WheelModel::bodies (above the traction limit)
   double caster_radius = 0.02;     ///< m, frictionless caster at the back of the drive unit
