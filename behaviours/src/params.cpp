@@ -62,7 +62,7 @@ const char* check_params(const BehaviourParams& p) {
       q.kind != PolicyKind::cost)
     return "unknown policy kind";
   if (q.proposal_cooldown_us < 0 || q.lost_control_window_us < 0 || !non_negative(q.utility_hysteresis) ||
-      q.utility_dwell_us < 0 || !non_negative(q.cost_margin))
+      q.utility_dwell_us < 0 || !non_negative(q.cost_margin) || !(q.case_trigger_from >= 0.0 && q.case_trigger_from <= 1.0))
     return "bad policy parameters";
   return nullptr;
 }

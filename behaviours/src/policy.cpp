@@ -87,15 +87,15 @@ std::optional<Assignment> paper_rotation(const Assignment& current) {
   return next;
 }
 
-bool case_based_trigger(const PolicyInput& in, const Field& f) {
+bool case_based_trigger(const PolicyInput& in, const Field& f, double from) {
   if (in.self_role != role::halfback || !in.lost_tight_control) return false;
   const TeamView& t = in.team;
-  if (t.self >= t.team_size || !f.in_upper_offensive_zone(t.position[t.self])) return false;
+  if (t.self >= t.team_size || t.position[t.self].x() < from * f.half_length()) return false;
   return !t.ball_known || f.in_offensive_zone(t.ball);
 }
 
 std::optional<Assignment> CaseBasedPolicy::propose(const PolicyInput& in) {
-  if (!case_based_trigger(in, field_) || !in.team.complete()) return std::nullopt;
+  if (!case_based_trigger(in, field_, from_) || !in.team.complete()) return std::nullopt;
   auto next = paper_rotation(in.team.roles);
   if (!next || !valid_proposal(*next, in.team.roles, in.team.team_size)) return std::nullopt;
   return next;
@@ -221,7 +221,7 @@ std::optional<Assignment> CostPolicy::propose(const PolicyInput& in) {
 std::unique_ptr<SwapPolicy> make_policy(const BehaviourParams& p) {
   switch (p.policy.kind) {
     case PolicyKind::none: return nullptr;
-    case PolicyKind::case_based: return std::make_unique<CaseBasedPolicy>(p.field);
+    case PolicyKind::case_based: return std::make_unique<CaseBasedPolicy>(p.field, p.policy.case_trigger_from);
     case PolicyKind::utility: return std::make_unique<UtilityPolicy>(p.field, p.schema, p.policy);
     case PolicyKind::cost: return std::make_unique<CostPolicy>(p.field, p.schema, p.policy);
   }

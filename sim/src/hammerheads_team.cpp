@@ -164,6 +164,7 @@ HammerheadsTeam::HammerheadsTeam(int size, std::uint64_t seed, const Hammerheads
   bp.drive.wheel_base = rp.wheel_track;
   bp.drive.top_speed = rp.max_wheel_speed;
   bp.policy.kind = options.policy;
+  bp.policy.case_trigger_from = options.case_trigger_from;
   bp.features = options.features;
   if (options.style_2000) {
     bp.features = bh::Features{false, false, false, false, false};

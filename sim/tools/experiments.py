@@ -45,7 +45,9 @@ def experiments():
     e.append(("variants", "4. The paper's protocol variants versus the hardened one under the same chaos", cells))
     e.append(("policies", "5. The decision policies against each other (lossy chaos)", [
         (f"policy {p}", base + ["--home", "hammerheads", "--policy", p, "--chaos", "lossy"])
-        for p in ["none", "case-based", "utility", "cost"]]))
+        for p in ["none", "case-based", "utility", "cost"]] + [
+        ("policy case-based, trigger anywhere in the offensive zone",
+         base + ["--home", "hammerheads", "--policy", "case-based", "--trigger-zone", "offensive", "--chaos", "lossy"])]))
     return e
 
 

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
   std::string space = "sap", wheels = "contact";
   bool no_trailer = false, list_teams = false;
   // Chaos matches (docs/experiments.md).
-  std::string chaos = "none", variant = "hardened", policy = "case-based", disable, delay_ms;
+  std::string chaos = "none", variant = "hardened", policy = "case-based", disable, delay_ms, trigger_zone = "paper";
   std::string stop_on_breach = "auto", breach_dir = ".";
   double loss = -1, lock_bound = 20, inject_at = -1;
   int matches = 0, jobs = 1;
@@ -78,6 +78,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"hardened", "paper-resend", "paper-rollback"}));
   app.add_option("--policy", policy, "role assignment policy: case-based, utility, cost or none")
       ->check(CLI::IsMember({"case-based", "utility", "cost", "none"}));
+  app.add_option("--trigger-zone", trigger_zone,
+                 "where the case-based trigger fires: paper (the upper half of the offensive zone, VII.B) or offensive (all of it)")
+      ->check(CLI::IsMember({"paper", "offensive"}));
   app.add_option("--disable", disable,
                  "collaboration to turn off, comma list: avoidance, hierarchy, claiming, goalie-support, offensive-support, all");
   app.add_option("--loss", loss, "independent loss probability, replaces the preset's loss")->check(CLI::Range(0.0, 1.0));
@@ -150,6 +153,7 @@ int main(int argc, char** argv) {
     HammerheadsOptions& o = *options;
     o.variant = *parse_variant(variant);
     o.policy = *parse_policy(policy);
+    o.case_trigger_from = trigger_zone == "offensive" ? 0.0 : 0.5;
     try {
       o.features = features_without(disable);
     } catch (const std::invalid_argument& e) {

@@ -82,6 +82,17 @@ TEST(CaseBasedPolicyTest, NoSwapInTheLowerHalfOfTheOffensiveZone) {
   EXPECT_FALSE(policy.propose({t, role::halfback, true, 0}).has_value());
 }
 
+TEST(CaseBasedPolicyTest, AWiderTriggerZoneFiresInTheLowerHalfButNeverInTheDefensiveZone) {
+  CaseBasedPolicy wide{FieldParams{}, 0.0};
+  const TeamView lower = view(1, {Vec2(-4.2, 0), Vec2(1.5, 0.5), Vec2(-2.0, 1.0), Vec2(2.0, -1.0)}, Vec2(1.8, 0.5));
+  EXPECT_TRUE(wide.propose({lower, role::halfback, true, 0}).has_value());
+  const TeamView own = view(1, {Vec2(-4.2, 0), Vec2(-0.5, 0.5), Vec2(-2.0, 1.0), Vec2(2.0, -1.0)}, Vec2(0.2, 0.5));
+  EXPECT_FALSE(wide.propose({own, role::halfback, true, 0}).has_value());
+  BehaviourParams bad;
+  bad.policy.case_trigger_from = 1.5;
+  EXPECT_NE(check_params(bad), nullptr);
+}
+
 TEST(CaseBasedPolicyTest, NoSwapWhileTheHalfbackKeepsControl) {
   CaseBasedPolicy policy{FieldParams{}};
   const TeamView t = view(1, {Vec2(-4.2, 0), Vec2(3.0, 0.5), Vec2(-2.0, 1.0), Vec2(2.0, -1.0)}, Vec2(3.2, 0.5));

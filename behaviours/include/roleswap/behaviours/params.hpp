@@ -109,6 +109,9 @@ struct PolicyParams {
   PolicyKind kind = PolicyKind::case_based;
   TimeUs proposal_cooldown_us = 2'000'000;  ///< no new proposal this soon after the last (chosen)
   TimeUs lost_control_window_us = 500'000;  ///< the halfback's loss of the ball counts this long (chosen)
+  /// Where the case-based trigger starts, as a share of their half measured from the centre line:
+  /// 0.5 = "the upper half of the offensive zone" (the paper, VII.B); 0 = the whole offensive zone.
+  double case_trigger_from = 0.5;
   double utility_hysteresis = 0.75;         ///< m-equivalent bonus of the current holder of a role (chosen)
   TimeUs utility_dwell_us = 500'000;        ///< a better assignment must persist this long (chosen)
   double cost_margin = 1.0;                 ///< m: the optimal assignment must save at least this much (chosen)

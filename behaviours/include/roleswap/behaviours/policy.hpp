@@ -62,16 +62,18 @@ bool valid_proposal(const Assignment& proposal, const Assignment& current, std::
 std::optional<Assignment> paper_rotation(const Assignment& current);
 /// The paper's trigger: this robot is the halfback, it lost tight control of the ball, and it is in
 /// the upper half of the offensive zone (with the ball, if known, in the offensive zone).
-bool case_based_trigger(const PolicyInput& in, const Field& f);
+/// `from`: where the trigger zone starts, as a share of their half (PolicyParams::case_trigger_from).
+bool case_based_trigger(const PolicyInput& in, const Field& f, double from = 0.5);
 
 class CaseBasedPolicy final : public SwapPolicy {
  public:
-  explicit CaseBasedPolicy(const FieldParams& f) : field_(f) {}
+  explicit CaseBasedPolicy(const FieldParams& f, double from = 0.5) : field_(f), from_(from) {}
   std::string_view name() const override { return "case-based"; }
   std::optional<Assignment> propose(const PolicyInput& in) override;
 
  private:
   Field field_;
+  double from_;
 };
 
 // ---- shared by the two extra policies ----------------------------------------------------------------

@@ -42,6 +42,8 @@ struct HammerheadsOptions {
   Variant variant = Variant::hardened;
   behaviours::PolicyKind policy = behaviours::PolicyKind::case_based;
   behaviours::Features features{};
+  /// behaviours::PolicyParams::case_trigger_from (0.5: the paper's zone; 0: the whole offensive zone).
+  double case_trigger_from = 0.5;
   /// The team's network: nullopt is a PerfectBus, else a ChaosBus with this configuration.
   std::optional<fuzz::FaultConfig> chaos;
   MonitorOptions monitor{};
