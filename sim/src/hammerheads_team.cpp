@@ -218,6 +218,7 @@ void HammerheadsTeam::handle(RobotId r, const Output& out, TimeUs now, std::vect
       outbox->push_back(std::move(sm));
     } else {
       sm.sent = now;
+      if (send_observer_) send_observer_(sm);
       bus_->send(sm, now);
     }
   }

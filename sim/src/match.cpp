@@ -152,6 +152,17 @@ void Match::attach_recorder(Recorder* recorder, double frame_period) {
   impl_->frame_period_us = std::max<TimeUs>(1000, static_cast<TimeUs>(std::llround(frame_period * 1e6)));
   impl_->next_frame = world_->time_us();
   if (recorder) recorder->begin(config_, teams_[0]->name(), teams_[1]->name());
+  for (std::size_t t = 0; t < teams_.size(); ++t) {
+    const TeamSide side = t == 0 ? TeamSide::home : TeamSide::away;
+    if (!recorder) {
+      teams_[t]->set_send_observer(nullptr);
+      continue;
+    }
+    World* w = world_.get();
+    teams_[t]->set_send_observer([recorder, side, w](const Message& msg) {
+      recorder->message(static_cast<double>(w->time_us()) * 1e-6, side, msg);
+    });
+  }
 }
 
 bool Match::finished() const { return world_->time() + 1e-9 >= config_.seconds; }

@@ -16,6 +16,7 @@
 #include "roleswap/sim/hammerheads.hpp"
 #include "roleswap/sim/match.hpp"
 #include "roleswap/sim/monitor.hpp"
+#include "roleswap/sim/recorder.hpp"
 
 namespace roleswap::sim {
 namespace {
@@ -206,6 +207,26 @@ TEST(Hammerheads, HardenedTeamSwapsRolesUnderLossyChaosWithoutABreach) {
   EXPECT_GT(p.monitor.checks, 1000u);
   EXPECT_GT(p.stats.protocol_received, 0u);
   EXPECT_EQ(p.stats.decode_rejected, 0u);
+}
+
+TEST(Hammerheads, TheRecordingHoldsEveryProtocolMessageIncludingTimerResends) {
+  // Protocol messages sent from the tick hook (timer resends, replies to received messages) are
+  // recorded as well as those sent from a control step: the replay shows the whole exchange.
+  HammerheadsOptions o;
+  o.policy = bh::PolicyKind::utility;
+  o.chaos = chaos_config(ChaosPreset::lossy, 4);
+  auto home = std::make_unique<HammerheadsTeam>(4, derive_seed(kHardenedSeed, 0, Stream::team), o);
+  HammerheadsTeam* h = home.get();
+  Match m(config(20, kHardenedSeed), std::move(home), TeamRegistry::instance().make("chase", 4, derive_seed(kHardenedSeed, 1, Stream::team)));
+  Recorder rec;
+  m.attach_recorder(&rec, 0.5);
+  m.run();
+  const auto j = rec.to_json();
+  std::uint64_t protocol = 0;
+  for (const auto& msg : j["messages"])
+    if (msg[1] == 0 && msg[4] == "roleswap") ++protocol;
+  EXPECT_GT(h->swaps().attempted, 0u);
+  EXPECT_EQ(protocol, h->stats().protocol_sent);
 }
 
 TEST(Hammerheads, PaperRollbackUnderHostileChaosHoldsARoleTwice) {

@@ -140,6 +140,10 @@ class TeamController {
   virtual std::string role(RobotId robot) const = 0;
   virtual MessageBus& bus() = 0;
   virtual SwapCounters swaps() const { return {}; }
+  /// Messages a team sends outside control() (from begin_tick: protocol timers, replies) are shown
+  /// to this observer, so that the recorder sees every message. Teams that send only from control()
+  /// need not implement it.
+  virtual void set_send_observer(std::function<void(const Message&)> /*observer*/) {}
 };
 
 /// The usual team: one controller per robot, a bus, and optional hooks.

@@ -84,6 +84,7 @@ class HammerheadsTeam final : public TeamController {
   std::string name() const override { return options_.name; }
   int size() const override { return n_; }
   void begin_tick(TimeUs now) override;
+  void set_send_observer(std::function<void(const Message&)> observer) override { send_observer_ = std::move(observer); }
   ControlOutput control(RobotId robot, const Perception& perception) override;
   std::string role(RobotId robot) const override;
   MessageBus& bus() override { return *bus_; }
@@ -110,6 +111,7 @@ class HammerheadsTeam final : public TeamController {
   HammerheadsOptions options_;
   TeamConfig cfg_;
   std::unique_ptr<MessageBus> bus_;
+  std::function<void(const Message&)> send_observer_;
   std::vector<Node> nodes_;
   std::vector<std::unique_ptr<behaviours::RobotController>> controllers_;
   std::vector<Robot> robots_;
