@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 
 #include "roleswap/fuzz/engine.hpp"
@@ -120,6 +121,7 @@ int main(int argc, char** argv) {
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   TimeUs bound = 0;
   std::string first_config;
+  std::optional<Engine<>> engine;
   for (std::uint64_t i = 0; runs ? i < runs : elapsed() < seconds; ++i) {
     const std::uint64_t s = seed + i;
     FaultConfig faults = base;
@@ -140,9 +142,13 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (i == 0) first_config = faults.describe();
-    Engine<> engine(opt);
-    bound = engine.options().liveness_bound_us;
-    RunResult r = engine.run();
+    // Runs go untraced (the hot path then records nothing); a failing seed runs again with the trace
+    // on, which gives the same run: every choice comes from the seed.
+    opt.record = false;
+    if (engine) engine->reset(opt);
+    else engine.emplace(opt);
+    bound = engine->options().liveness_bound_us;
+    RunResult r = engine->run();
     ++done;
     steps += r.steps;
     messages += r.messages;
@@ -153,6 +159,9 @@ int main(int argc, char** argv) {
     swaps.roleless_robot_seconds += r.swaps.roleless_robot_seconds;
     for (std::size_t k = 0; k < 8; ++k) coverage[k] |= r.coverage[k];
     if (r.ok()) continue;
+    opt.record = true;
+    engine->reset(opt);
+    r = engine->run();
     // A violation: shrink (safety properties replay in async semantics), write the replay, report.
     std::vector<Step> shown = r.trace;
     if (!no_shrink && r.violation != Violation::liveness) shown = shrink(opt.team, s, r.trace, r.violation);

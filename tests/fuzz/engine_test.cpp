@@ -128,6 +128,40 @@ TEST(ChaosFuzzer, SameSeedSameTrace) {
   EXPECT_NE(steps_text(o.team, Engine<>(other).run().trace), steps_text(o.team, a.trace));
 }
 
+TEST(ChaosFuzzer, ReusedUntracedEngineAgreesWithFreshTracedOne) {
+  // The CLI reuses one engine and runs untraced, then re-runs a failing seed traced: both must be
+  // the same run as a fresh traced engine's.
+  RunOptions first = hostile(6, 50);
+  first.record = false;
+  Engine<> reused(first);
+  for (std::uint64_t s = 50; s < 56; ++s) {
+    RunOptions o = hostile(6, s);
+    const RunResult fresh = Engine<>(o).run();
+    o.record = false;
+    reused.reset(o);
+    const RunResult untraced = reused.run();
+    EXPECT_TRUE(untraced.trace.empty());
+    EXPECT_EQ(untraced.steps, fresh.steps) << "seed " << s;
+    EXPECT_EQ(untraced.messages, fresh.messages);
+    EXPECT_EQ(untraced.swaps.committed, fresh.swaps.committed);
+    EXPECT_EQ(untraced.swaps.roleless_robot_seconds, fresh.swaps.roleless_robot_seconds);
+    EXPECT_EQ(untraced.coverage, fresh.coverage);
+    EXPECT_EQ(untraced.violation, fresh.violation);
+  }
+  // A paper variant's violation is the same violation untraced and traced.
+  RunOptions p = lossy(Variant::paper_rollback, 4, 1, 0.3);
+  p.record = false;
+  reused.reset(p);
+  const RunResult a = reused.run();
+  p.record = true;
+  reused.reset(p);
+  const RunResult b = reused.run();
+  ASSERT_FALSE(a.ok());
+  EXPECT_EQ(a.violation, b.violation);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_FALSE(b.trace.empty());
+}
+
 TEST(ChaosFuzzer, ReplayFileRejectsGarbage) {
   EXPECT_THROW(parse_replay(nlohmann::json::parse(R"({"format":"other"})")), std::invalid_argument);
   EXPECT_THROW(parse_replay(nlohmann::json::parse(

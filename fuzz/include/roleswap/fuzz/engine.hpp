@@ -14,7 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <queue>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -46,6 +46,17 @@ struct SwapStats {
   double roleless_robot_seconds = 0;  ///< summed over robots (only counted when roles == robots)
 };
 
+/// PCT-style priority scheduling (Burckhardt et al., ASPLOS 2010, as in Coyote), in timed form: each
+/// robot gets a random priority rank (0 = highest); a message for a robot of rank k arrives k slots
+/// later than the fault model says, so high-priority robots run ahead; at `pct_depth - 1` random
+/// change points in [0, pct_horizon) the robot with the highest priority drops to the lowest. The
+/// orders of deliveries to different robots that PCT explores are what the mutants need.
+struct Schedule {
+  std::uint32_t pct_depth = 0;        ///< 0: off; d: d - 1 priority change points
+  TimeUs pct_slot_us = 20'000;        ///< extra delay per rank
+  TimeUs pct_horizon_us = kNever;     ///< change points fall in [0, min(horizon, run end))
+};
+
 struct RunOptions {
   TeamConfig team{};
   FaultConfig faults{};
@@ -54,7 +65,9 @@ struct RunOptions {
   TimeUs initiate_mean_us = 400'000;      ///< mean time between one robot's initiations
   bool liveness = false;                  ///< faults and initiations stop at faults_until; then the bound
   TimeUs liveness_bound_us = 0;           ///< 0: liveness_bound(team, faults)
-  bool record = true;                     ///< keep the trace (needed for a replay file)
+  bool record = true;                     ///< keep the trace (needed for a replay file; off for speed,
+                                          ///< then re-run a failing seed with it on: runs are deterministic)
+  Schedule schedule{};
 };
 
 /// The time within which, once faults stop, every lock must be released and every robot hold a role
@@ -147,33 +160,45 @@ inline Assignment random_proposal(const TeamConfig& cfg, SplitMix64& rng) {
 template <class NodeT = Node>
 class Engine {
  public:
-  explicit Engine(RunOptions opt) : opt_(std::move(opt)), net_(opt_.faults, opt_.faults.seed) {
-    if (opt_.liveness && opt_.liveness_bound_us == 0) opt_.liveness_bound_us = liveness_bound(opt_.team, opt_.faults);
+  explicit Engine(RunOptions opt) : opt_(std::move(opt)), net_(opt_.faults, opt_.faults.seed) { finish_options(); }
+
+  /// Prepares another run, keeping the allocations of the last one (the CLI runs thousands).
+  void reset(RunOptions opt) {
+    opt_ = std::move(opt);
+    net_ = FaultyNetwork(opt_.faults, opt_.faults.seed);
+    finish_options();
   }
 
   RunResult run() {
+    clear();
     const TeamConfig& cfg = opt_.team;
     n_ = cfg.robots;
     SplitMix64 rng(derive_seed(opt_.seed, 0xE1));
     for (RobotId r = 0; r < n_; ++r) {
       nodes_.emplace_back(cfg, r, detail::node_seed(opt_.seed, r, 0));
       durable_[r] = nodes_[r].durable();
-      push({exponential_us(rng, static_cast<double>(opt_.initiate_mean_us)), Ev::initiate, r, 0, {}});
+      push(exponential_us(rng, static_cast<double>(opt_.initiate_mean_us)), Ev::initiate, r, 0);
+      view_in(r);
     }
     const TimeUs stop_faults = opt_.liveness ? opt_.faults.faults_until_us : kNever;
     const TimeUs end = opt_.liveness ? stop_faults + opt_.liveness_bound_us : opt_.duration_us;
+    start_priorities(end);
     for (const FaultEvent& e : net_.events(-1, end)) {
-      if (e.kind == FaultEvent::Kind::crash) push({e.at, Ev::crash, e.robot, 0, {}});
-      if (e.kind == FaultEvent::Kind::restart) push({e.at, Ev::restart, e.robot, 0, {}});
+      if (e.kind == FaultEvent::Kind::crash) push(e.at, Ev::crash, e.robot, 0);
+      if (e.kind == FaultEvent::Kind::restart) push(e.at, Ev::restart, e.robot, 0);
     }
     TimeUs now = 0;
+    Output out;
+    const bool count_roleless = cfg.roles == cfg.robots;  // role-less time means something only then
     while (!heap_.empty() && res_.ok()) {
-      const Ev ev = heap_.top();
-      if (ev.at > end) break;
-      heap_.pop();
-      account_roleless(now, ev.at);
-      now = ev.at;
+      if (heap_.front().at > end) break;
+      const TimeUs at = heap_.front().at;
+      const std::uint32_t slot = pop();
+      const Ev& ev = pool_[slot];
+      if (count_roleless) res_.swaps.roleless_robot_seconds += static_cast<double>(roleless_) * static_cast<double>(at - now) * 1e-6;
+      now = at;
       const RobotId r = ev.robot;
+      out.clear();
       switch (ev.kind) {
         case Ev::deliver: {
           --in_flight_;
@@ -182,20 +207,19 @@ class Engine {
             break;
           }
           const TimeUs t = local(r, now);
+          const Message m = ev.msg;
           const NodeState before = state(r);
-          Output out;
-          nodes_[r].receive(ev.msg, t, out);
+          nodes_[r].receive(m, t, out);
           ++res_.steps;
-          res_.coverage[static_cast<std::size_t>(before.phase) & 7] |= static_cast<std::uint16_t>(1u << (static_cast<unsigned>(ev.msg.type) - 1));
-          record({StepKind::deliver, r, now, t, ev.msg, {}});
-          if (detail::stale_acted(cfg, before, ev.msg, state(r), out)) fail(Violation::S3, "robot " + std::to_string(r) + " acted on a stale " + to_string(ev.msg.type));
+          res_.coverage[static_cast<std::size_t>(before.phase) & 7] |= static_cast<std::uint16_t>(1u << ((static_cast<unsigned>(m.type) - 1) & 15));
+          record({StepKind::deliver, r, now, t, m, {}});
+          if (detail::stale_acted(cfg, before, m, state(r), out)) fail(Violation::S3, "robot " + std::to_string(r) + " acted on a stale " + to_string(m.type));
           absorb(r, out, now);
           break;
         }
         case Ev::timer: {
           if (down_[r] || ev.gen != timer_gen_[r]) break;
           const TimeUs t = std::max(local(r, now), state(r).deadline);
-          Output out;
           nodes_[r].tick(t, out);
           ++res_.steps;
           record({StepKind::timer, r, now, t, {}, {}});
@@ -204,11 +228,10 @@ class Engine {
         }
         case Ev::initiate: {
           if (now >= stop_faults) break;  // liveness: no new swaps once the faults stop
-          push({now + 1 + exponential_us(rng, static_cast<double>(opt_.initiate_mean_us)), Ev::initiate, r, 0, {}});
+          push(now + 1 + exponential_us(rng, static_cast<double>(opt_.initiate_mean_us)), Ev::initiate, r, 0);
           if (down_[r] || state(r).phase != Phase::idle) break;
           const Assignment p = detail::random_proposal(cfg, rng);
           const TimeUs t = local(r, now);
-          Output out;
           if (nodes_[r].initiate(p, t, out) != Reject::none) break;
           record({StepKind::initiate, r, now, t, {}, p});
           absorb(r, out, now);
@@ -230,16 +253,20 @@ class Engine {
           schedule_timer(r, now);
           break;
       }
+      release(slot);
       if (!res_.ok()) break;
+      // Only robot r's code ran: update its part of the team view, then check the team in O(1).
+      view_out(r);
+      view_in(r);
       check_safety();
     }
-    account_roleless(now, std::max(now, end));
-    res_.end_us = std::max(now, end);
+    const TimeUs last = std::max(now, end);
+    if (count_roleless) res_.swaps.roleless_robot_seconds += static_cast<double>(roleless_) * static_cast<double>(last - now) * 1e-6;
+    res_.end_us = last;
     if (res_.ok() && opt_.liveness) check_liveness();
     res_.messages = messages_;
     return std::move(res_);
   }
-
   /// Re-executes steps in the explorer's async semantics (a step not enabled is skipped), checking
   /// S1, S2 and S3 after each. Stops at the first violation.
   static ReplayResult replay(const TeamConfig& cfg, std::uint64_t seed, const std::vector<Step>& steps) {
@@ -354,23 +381,97 @@ class Engine {
   const RunOptions& options() const { return opt_; }
 
  private:
+  // Events live in a pool; the heap orders compact (time, key) pairs, key = (order << 24) | slot, so
+  // that ties break by push order (determinism) and sifting moves 16 bytes, not whole messages.
   struct Ev {
     enum Kind : std::uint8_t { deliver, timer, initiate, crash, restart };
+    Kind kind = deliver;
+    RobotId robot = 0;
+    std::uint32_t gen = 0;
+    Message msg{};
+  };
+  struct HeapItem {
     TimeUs at;
-    Kind kind;
-    RobotId robot;
-    std::uint32_t gen;
-    Message msg;
-    std::uint64_t order = 0;
+    std::uint64_t key;
+    bool operator<(const HeapItem& o) const { return at != o.at ? at < o.at : key < o.key; }
   };
-  struct Later {
-    bool operator()(const Ev& a, const Ev& b) const { return a.at != b.at ? a.at > b.at : a.order > b.order; }
-  };
+  static constexpr std::uint64_t kSlotBits = 24;
 
-  void push(Ev e) {
-    e.order = order_++;
-    heap_.push(e);
+  void finish_options() {
+    if (opt_.liveness && opt_.liveness_bound_us == 0) opt_.liveness_bound_us = liveness_bound(opt_.team, opt_.faults);
   }
+
+  void clear() {
+    nodes_.clear();
+    durable_ = {};
+    incarnations_ = {};
+    down_ = {};
+    timer_gen_ = {};
+    scheduled_deadline_ = filled_never();
+    last_local_ = filled_min();
+    heap_.clear();
+    pool_.clear();
+    free_.clear();
+    order_ = 0;
+    in_flight_ = 0;
+    messages_ = 0;
+    holders_ = {};
+    view_ = {};
+    doubled_ = bad_ = held_ = busy_ = retry_ = roleless_ = 0;
+    priority_ = {};
+    change_points_.clear();
+    next_change_ = 0;
+    res_ = RunResult{};
+  }
+
+  std::uint32_t allocate() {
+    if (!free_.empty()) {
+      const std::uint32_t s = free_.back();
+      free_.pop_back();
+      return s;
+    }
+    pool_.emplace_back();
+    return static_cast<std::uint32_t>(pool_.size() - 1);
+  }
+  void release(std::uint32_t slot) { free_.push_back(slot); }
+
+  Ev& push(TimeUs at, typename Ev::Kind kind, RobotId robot, std::uint32_t gen) {
+    const std::uint32_t slot = allocate();
+    Ev& e = pool_[slot];
+    e.kind = kind;
+    e.robot = robot;
+    e.gen = gen;
+    heap_.push_back({at, (order_++ << kSlotBits) | slot});
+    std::size_t i = heap_.size() - 1;
+    const HeapItem item = heap_[i];
+    while (i > 0) {
+      const std::size_t parent = (i - 1) / 2;
+      if (!(item < heap_[parent])) break;
+      heap_[i] = heap_[parent];
+      i = parent;
+    }
+    heap_[i] = item;
+    return e;
+  }
+  std::uint32_t pop() {
+    const auto slot = static_cast<std::uint32_t>(heap_.front().key & ((1u << kSlotBits) - 1));
+    const HeapItem item = heap_.back();
+    heap_.pop_back();
+    const std::size_t n = heap_.size();
+    if (n == 0) return slot;
+    std::size_t i = 0;
+    for (;;) {
+      std::size_t child = 2 * i + 1;
+      if (child >= n) break;
+      if (child + 1 < n && heap_[child + 1] < heap_[child]) ++child;
+      if (!(heap_[child] < item)) break;
+      heap_[i] = heap_[child];
+      i = child;
+    }
+    heap_[i] = item;
+    return slot;
+  }
+
   const NodeState& state(RobotId r) const { return nodes_[r].state(); }
   TimeUs local(RobotId r, TimeUs t) {
     TimeUs l = net_.local_time(r, t);
@@ -393,7 +494,34 @@ class Engine {
     ++timer_gen_[r];
     scheduled_deadline_[r] = d;
     if (d == kNever || down_[r]) return;
-    push({std::max(now, net_.true_time(r, d)), Ev::timer, r, timer_gen_[r], {}});
+    push(std::max(now, net_.true_time(r, d)), Ev::timer, r, timer_gen_[r]);
+  }
+
+  // ---- PCT-style priorities (see Schedule) --------------------------------------------------------
+  void start_priorities(TimeUs end) {
+    if (opt_.schedule.pct_depth == 0) return;
+    SplitMix64 rng(derive_seed(opt_.seed, 0x9C7));
+    std::array<RobotId, kMaxRobots> order{};
+    for (RobotId r = 0; r < n_; ++r) order[r] = r;
+    for (std::uint8_t i = n_; i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    for (std::uint8_t rank = 0; rank < n_; ++rank) priority_[order[rank]] = rank;  // 0 = highest
+    const TimeUs span = std::max<TimeUs>(1, std::min(end, opt_.schedule.pct_horizon_us));
+    for (std::uint32_t k = 1; k < opt_.schedule.pct_depth; ++k)
+      change_points_.push_back(static_cast<TimeUs>(rng.below(static_cast<std::uint64_t>(span))));
+    std::sort(change_points_.begin(), change_points_.end());
+  }
+  /// The extra delay PCT adds to a message for `to`: its priority rank times the slot. At each change
+  /// point the robot with the highest priority drops to the lowest.
+  TimeUs priority_delay(RobotId to, TimeUs now) {
+    if (opt_.schedule.pct_depth == 0) return 0;
+    while (next_change_ < change_points_.size() && change_points_[next_change_] <= now) {
+      ++next_change_;
+      for (RobotId r = 0; r < n_; ++r) {
+        if (priority_[r] == 0) priority_[r] = static_cast<std::uint8_t>(n_ - 1);
+        else --priority_[r];
+      }
+    }
+    return static_cast<TimeUs>(priority_[to]) * opt_.schedule.pct_slot_us;
   }
 
   void absorb(RobotId r, const Output& out, TimeUs now) {
@@ -414,34 +542,68 @@ class Engine {
         record({StepKind::drop, m.to, now, 0, m, {}});
         continue;
       }
+      const TimeUs extra = priority_delay(m.to, now);
       for (std::uint8_t k = 0; k < v.copies; ++k) {
         if (k > 0) record({StepKind::duplicate, m.to, now, 0, m, {}});
-        push({v.arrival[k], Ev::deliver, m.to, 0, m});
+        push(v.arrival[k] + extra, Ev::deliver, m.to, 0).msg = m;
         ++in_flight_;
       }
     }
     schedule_timer(r, now);
   }
 
-  void account_roleless(TimeUs from, TimeUs to) {
-    if (to <= from || opt_.team.roles != opt_.team.robots) return;
-    int roleless = 0;
-    for (RobotId r = 0; r < n_; ++r) roleless += state(r).role == kNoRole ? 1 : 0;
-    res_.swaps.roleless_robot_seconds += static_cast<double>(roleless) * static_cast<double>(to - from) * 1e-6;
+  // ---- the team view, kept incrementally (one robot changes per step) ------------------------------
+  struct View {
+    RoleId role = kNoRole;
+    bool busy = false;   ///< in an attempt (not idle, not in back-off)
+    bool retry = false;  ///< roleless_will_retry
+  };
+  bool breaks_pin_or_range(RobotId r, RoleId role) const {
+    if (role == kNoRole) return false;
+    if (role >= opt_.team.roles) return true;
+    return opt_.team.pinned_robot[role] != kNoRobot && opt_.team.pinned_robot[role] != r;
+  }
+  void view_out(RobotId r) {
+    const View& v = view_[r];
+    if (v.role != kNoRole) {
+      if (--holders_[v.role] == 1) --doubled_;
+      if (holders_[v.role] == 0) --held_;
+    } else {
+      --roleless_;
+    }
+    if (breaks_pin_or_range(r, v.role)) --bad_;
+    busy_ -= v.busy;
+    retry_ -= v.retry;
+  }
+  void view_in(RobotId r) {
+    const NodeState& s = state(r);
+    View& v = view_[r];
+    v.role = s.role;
+    v.busy = s.phase != Phase::idle && s.phase != Phase::backoff;
+    v.retry = roleless_will_retry(s);
+    if (v.role != kNoRole) {
+      if (holders_[v.role]++ == 1) ++doubled_;
+      if (holders_[v.role] == 1) ++held_;
+    } else {
+      ++roleless_;
+    }
+    if (breaks_pin_or_range(r, v.role)) ++bad_;
+    busy_ += v.busy;
+    retry_ += v.retry;
+  }
+  Assignment holdings() const {
+    Assignment h;
+    for (RobotId r = 0; r < n_; ++r) h[r] = state(r).role;
+    return h;
   }
 
   void check_safety() {
-    Assignment h;
-    bool quiet = in_flight_ == 0;
-    bool repair_pending = false;
-    for (RobotId r = 0; r < n_; ++r) {
-      const NodeState& s = state(r);
-      h[r] = s.role;
-      if (s.phase != Phase::idle && s.phase != Phase::backoff) quiet = false;
-      if (roleless_will_retry(s)) repair_pending = true;
-    }
-    if (!detail::exclusive(opt_.team, h)) return fail(Violation::S1, describe_holdings(opt_.team, h));
-    if (quiet && !valid_quiet(opt_.team, h, repair_pending)) return fail(Violation::S2, describe_holdings(opt_.team, h));
+    const TeamConfig& cfg = opt_.team;
+    if (doubled_ > 0 || bad_ > 0) return fail(Violation::S1, describe_holdings(cfg, holdings()));
+    const bool quiet = in_flight_ == 0 && busy_ == 0;
+    if (!quiet) return;
+    const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots && retry_ == 0;
+    if (complete && held_ < cfg.roles) return fail(Violation::S2, describe_holdings(cfg, holdings()));
   }
 
   void check_liveness() {
@@ -467,10 +629,18 @@ class Engine {
   std::array<std::uint32_t, kMaxRobots> timer_gen_{};
   std::array<TimeUs, kMaxRobots> scheduled_deadline_ = filled_never();
   std::array<TimeUs, kMaxRobots> last_local_ = filled_min();
-  std::priority_queue<Ev, std::vector<Ev>, Later> heap_;
+  std::vector<HeapItem> heap_;
+  std::vector<Ev> pool_;
+  std::vector<std::uint32_t> free_;
   std::uint64_t order_ = 0;
   std::uint64_t in_flight_ = 0;
   std::uint64_t messages_ = 0;
+  std::array<std::uint8_t, 256> holders_{};  ///< robots holding each role (indexed by RoleId)
+  std::array<View, kMaxRobots> view_{};
+  int doubled_ = 0, bad_ = 0, held_ = 0, busy_ = 0, retry_ = 0, roleless_ = 0;
+  std::array<std::uint8_t, kMaxRobots> priority_{};
+  std::vector<TimeUs> change_points_;
+  std::size_t next_change_ = 0;
   RunResult res_{};
 
   static std::array<TimeUs, kMaxRobots> filled_never() {
@@ -484,7 +654,6 @@ class Engine {
     return a;
   }
 };
-
 /// Delta debugging (Zeller's ddmin) of a failing trace: the fewest steps whose replay still breaks
 /// the same property. `max_replays` bounds the work.
 template <class NodeT = Node>
