@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
   std::uint64_t runs = 0, seed = 1;
   double seconds = 0, loss = 0, dup = 0, crash = 0, partition = 0, skew = 0, run_seconds = 3.0;
   bool reorder = false, swarm = false, liveness = false, no_shrink = false;
+  std::uint32_t pct = 0;
+  double pct_slot_ms = 20;
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback");
   auto* robots_opt = app.add_option("--robots", robots, "team size, 2..16")->check(CLI::Range(2, 16));
   auto* runs_opt = app.add_option("--runs", runs, "number of seeded runs");
@@ -75,6 +77,9 @@ int main(int argc, char** argv) {
   app.add_option("--replay-dir", replay_dir, "where replay files of violations are written");
   app.add_option("--run-seconds", run_seconds, "simulated seconds per run")->check(CLI::Range(0.01, 3600.0));
   app.add_flag("--no-shrink", no_shrink, "write the whole failing trace, unshrunk");
+  app.add_option("--pct", pct, "PCT-style priority scheduling with this depth (0 = off): robot priorities, depth-1 change points")
+      ->check(CLI::Range(0, 64));
+  app.add_option("--pct-slot-ms", pct_slot_ms, "PCT: extra delay per priority rank, ms")->check(CLI::Range(0.0, 10000.0));
   try {
     app.parse(argc, argv);
     if (replay_file.empty() && runs == 0 && seconds == 0) throw CLI::ValidationError("one of --runs or --seconds is required");
@@ -137,6 +142,8 @@ int main(int argc, char** argv) {
     if (liveness) faults.faults_until_us = opt.duration_us;
     opt.faults = faults;
     opt.liveness = liveness;
+    opt.schedule.pct_depth = pct;
+    opt.schedule.pct_slot_us = static_cast<TimeUs>(pct_slot_ms * 1000);
     if (const std::string err = faults.validate(); !err.empty()) {
       std::fprintf(stderr, "roleswap-fuzz: %s\n", err.c_str());
       return 2;
@@ -197,7 +204,8 @@ int main(int argc, char** argv) {
                    {"roleless_robot_seconds", swaps.roleless_robot_seconds}}},
                  {"seed", seed},
                  {"swarm", swarm},
-                 {"liveness", liveness}};
+                 {"liveness", liveness},
+                 {"pct_depth", pct}};
   if (liveness) report["liveness_bound_us"] = bound;
   if (!swarm) report["faults"] = json::parse(base.to_json());
   if (json_out == "-") {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "roleswap/fuzz/report.hpp"
 #if __has_include("mutants.hpp")
 #include "mutants.hpp"
@@ -54,20 +56,32 @@ RunResult first_violation(RunOptions base, int runs, std::uint64_t* seed_out) {
 }
 
 template <class NodeT = Node>
-void expect_caught_with_reproducing_replay(const RunOptions& base, int runs) {
+void expect_caught_with_reproducing_replay(const RunOptions& base, int runs, Violation expected = Violation::none) {
   std::uint64_t seed = 0;
   const RunResult r = first_violation<NodeT>(base, runs, &seed);
   ASSERT_FALSE(r.ok()) << "not caught within " << runs << " runs";
-  const std::vector<Step> shrunk = shrink<NodeT>(base.team, seed, r.trace, r.violation);
+  if (expected != Violation::none) {
+    EXPECT_EQ(r.violation, expected) << r.detail;
+  }
+  const std::vector<Step> shrunk = shrink<NodeT>(base.team, seed, r.trace, r.violation, 20000, base.check);
+  std::printf("caught %s at seed %llu (run %llu), %zu recorded steps shrunk to %zu\n", to_string(r.violation),
+              static_cast<unsigned long long>(seed), static_cast<unsigned long long>(seed - base.seed + 1), r.trace.size(),
+              shrunk.size());
   EXPECT_LE(shrunk.size(), r.trace.size());
   EXPECT_LE(shrunk.size(), 40u) << steps_text(base.team, shrunk);
-  const ReplayResult again = Engine<NodeT>::replay(base.team, seed, shrunk);
+  const ReplayResult again = Engine<NodeT>::replay(base.team, seed, shrunk, base.check);
   EXPECT_EQ(again.violation, r.violation);
   EXPECT_EQ(again.executed.size(), shrunk.size());
   // Through the replay file too.
   const ReplayFile f = parse_replay(replay_json(base.team, seed, r.violation, shrunk, base.faults, r.trace.size()));
   EXPECT_EQ(f.property, r.violation);
-  EXPECT_EQ(Engine<NodeT>::replay(f.team, f.seed, f.steps).violation, r.violation);
+  EXPECT_EQ(Engine<NodeT>::replay(f.team, f.seed, f.steps, base.check).violation, r.violation);
+  // A mutant of the hardened core: the real core passes the same runs.
+  std::uint64_t unused = 0;
+  if (base.team.variant == Variant::hardened) {
+    EXPECT_TRUE(first_violation<Node>(base, static_cast<int>(seed - base.seed) + 1, &unused).ok())
+        << "the real core must pass this configuration";
+  }
 }
 
 TEST(ChaosFuzzer, CatchesPaperResendUnderLoss) {
@@ -162,6 +176,18 @@ TEST(ChaosFuzzer, ReusedUntracedEngineAgreesWithFreshTracedOne) {
   EXPECT_FALSE(b.trace.empty());
 }
 
+TEST(ChaosFuzzer, PriorityScheduleIsDeterministicAndReordersRobots) {
+  RunOptions o = hostile(5, 7);
+  o.schedule.pct_depth = 4;
+  o.schedule.pct_slot_us = 5'000;
+  const RunResult a = Engine<>(o).run(), b = Engine<>(o).run();
+  ASSERT_TRUE(a.ok()) << a.detail;
+  EXPECT_EQ(steps_text(o.team, a.trace), steps_text(o.team, b.trace));
+  RunOptions plain = o;
+  plain.schedule.pct_depth = 0;
+  EXPECT_NE(steps_text(o.team, Engine<>(plain).run().trace), steps_text(o.team, a.trace));
+}
+
 TEST(ChaosFuzzer, ReplayFileRejectsGarbage) {
   EXPECT_THROW(parse_replay(nlohmann::json::parse(R"({"format":"other"})")), std::invalid_argument);
   EXPECT_THROW(parse_replay(nlohmann::json::parse(
@@ -173,18 +199,65 @@ TEST(ChaosFuzzer, ReplayFileRejectsGarbage) {
 }
 
 #ifdef ROLESWAP_HAVE_MUTANTS
-RunOptions mutant_options() {
-  RunOptions o = hostile(4, 1);
-  o.faults.partition_per_s = 0;
-  o.initiate_mean_us = 5'000;  // concurrent attempts, often
+// Each of the explorer's mutants (tests/model/mutants.hpp) under the swarm setting that targets the
+// rule it breaks, from seed 1, within a small fixed number of one-second runs. The run counts are the
+// measured first catch plus a margin (pinned: a change to the core or the engine may move them).
+RunOptions targeted(std::uint8_t robots) {
+  RunOptions o = lossy(Variant::hardened, robots, 1, 0);
+  o.duration_us = 1'000'000;
+  o.initiate_mean_us = 2'000;  // concurrent initiators, all the time
   return o;
 }
 TEST(ChaosFuzzerMutants, IgnoreSequenceNumbers) {
-  expect_caught_with_reproducing_replay<mutants::IgnoreSequenceNumbers>(mutant_options(), 200);
+  RunOptions o = hostile(4, 1);
+  o.faults.partition_per_s = 0;
+  o.initiate_mean_us = 5'000;
+  expect_caught_with_reproducing_replay<mutants::IgnoreSequenceNumbers>(o, 5, Violation::S3);
 }
-// Not yet caught within 200 runs (reported): AcceptSecondLock, SkipRollback, ReuseAttemptAfterRestart,
-// RevertOnTimerAfterRelease. They need schedules the explorer reaches by enumeration (a LOCK of a
-// second attempt landing in a narrow window); PCT-style priority scheduling is the next step.
+TEST(ChaosFuzzerMutants, AcceptSecondLock) {
+  // Messages overtake each other (jitter of a few round trips), so that a second initiator's LOCK
+  // reaches a robot between the first attempt's SWAP and COMMIT; without repair the robot that
+  // switched attempts stays role-less (S2). The explorer could not finish this one (3 robots x 2
+  // initiators).
+  RunOptions o = targeted(3);
+  o.team.timing.auto_repair = false;
+  o.faults.reorder = true;
+  o.faults.jitter_us = 3'000;
+  expect_caught_with_reproducing_replay<mutants::AcceptSecondLock>(o, 30, Violation::S2);
+}
+TEST(ChaosFuzzerMutants, RevertOnTimerAfterRelease) {
+  // One-way partitions (a robot hears nobody) of about a lock timeout: a released robot misses the
+  // COMMIT and every resend, its timer fires, it takes its old role back while another took it.
+  RunOptions o = targeted(3);
+  o.initiate_mean_us = 5'000;
+  o.faults.partition_per_s = 5;
+  o.faults.partition_mean_us = 1'000'000;
+  o.faults.partition_shapes = 1u << static_cast<unsigned>(PartitionShape::one_way);
+  expect_caught_with_reproducing_replay<mutants::RevertOnTimerAfterRelease>(o, 5, Violation::S1);
+}
+TEST(ChaosFuzzerMutants, SkipRollback) {
+  // Loss with one resend and no retries makes SWAP phases fail often, so that released robots are
+  // told ABORT; without repair the one that skipped its roll-back stays role-less (S2).
+  RunOptions o = targeted(3);
+  o.initiate_mean_us = 5'000;
+  o.faults.loss = 0.3;
+  o.team.timing.max_resends = 1;
+  o.team.timing.lock_retries = 0;
+  o.team.timing.auto_repair = false;
+  expect_caught_with_reproducing_replay<mutants::SkipRollback>(o, 15, Violation::S2);
+}
+TEST(ChaosFuzzerMutants, ReuseAttemptAfterRestart) {
+  // Frequent short crashes of a lone initiator, and late duplicates: an old acknowledgement replayed
+  // after the restart renumbers the forgetful robot onto an attempt its teammate still holds (S1).
+  RunOptions o = targeted(2);
+  o.initiate_mean_us = 1'000;
+  o.initiators = 1;
+  o.faults.crash_per_s = 20;
+  o.faults.crash_mean_downtime_us = 1'000;
+  o.faults.dup = 0.5;
+  o.faults.dup_max_lag_us = 20'000;
+  expect_caught_with_reproducing_replay<mutants::ReuseAttemptAfterRestart>(o, 30, Violation::S1);
+}
 #endif
 
 }  // namespace

@@ -63,11 +63,15 @@ struct RunOptions {
   std::uint64_t seed = 1;
   TimeUs duration_us = 3'000'000;         ///< simulated time of one run (safety mode)
   TimeUs initiate_mean_us = 400'000;      ///< mean time between one robot's initiations
+  std::uint16_t initiators = 0xFFFF;      ///< bit per robot: which robots initiate swaps
   bool liveness = false;                  ///< faults and initiations stop at faults_until; then the bound
   TimeUs liveness_bound_us = 0;           ///< 0: liveness_bound(team, faults)
   bool record = true;                     ///< keep the trace (needed for a replay file; off for speed,
                                           ///< then re-run a failing seed with it on: runs are deterministic)
   Schedule schedule{};
+  /// Bit per Violation value: the properties checked (the explorer checks each on its own; a mutant
+  /// test may want S1 where a disabled repair would trip S2 first).
+  std::uint8_t check = 0xFF;
 };
 
 /// The time within which, once faults stop, every lock must be released and every robot hold a role
@@ -177,7 +181,8 @@ class Engine {
     for (RobotId r = 0; r < n_; ++r) {
       nodes_.emplace_back(cfg, r, detail::node_seed(opt_.seed, r, 0));
       durable_[r] = nodes_[r].durable();
-      push(exponential_us(rng, static_cast<double>(opt_.initiate_mean_us)), Ev::initiate, r, 0);
+      const TimeUs first = exponential_us(rng, static_cast<double>(opt_.initiate_mean_us));
+      if ((opt_.initiators >> r) & 1u) push(first, Ev::initiate, r, 0);
       view_in(r);
     }
     const TimeUs stop_faults = opt_.liveness ? opt_.faults.faults_until_us : kNever;
@@ -269,7 +274,9 @@ class Engine {
   }
   /// Re-executes steps in the explorer's async semantics (a step not enabled is skipped), checking
   /// S1, S2 and S3 after each. Stops at the first violation.
-  static ReplayResult replay(const TeamConfig& cfg, std::uint64_t seed, const std::vector<Step>& steps) {
+  static ReplayResult replay(const TeamConfig& cfg, std::uint64_t seed, const std::vector<Step>& steps,
+                             std::uint8_t check = 0xFF) {
+    auto on = [check](Violation v) { return ((check >> static_cast<unsigned>(v)) & 1u) != 0; };
     ReplayResult rr;
     std::vector<NodeT> nodes;
     std::array<Durable, kMaxRobots> durable{};
@@ -281,9 +288,17 @@ class Engine {
       last[r] = INT64_MIN;
     }
     std::vector<Message> net;
-    auto find = [&](const Message& m) {
+    // A step names its message by content; when that exact message is not in flight (an earlier
+    // step was removed by shrinking, so attempt numbers or plans moved), the oldest in-flight message
+    // of the same type on the same link stands in, and the executed step records it as it is.
+    auto find = [&](Message& m) {
       for (std::size_t i = 0; i < net.size(); ++i)
         if (net[i] == m) return static_cast<long>(i);
+      for (std::size_t i = 0; i < net.size(); ++i)
+        if (net[i].type == m.type && net[i].from == m.from && net[i].to == m.to) {
+          m = net[i];
+          return static_cast<long>(i);
+        }
       return -1L;
     };
     auto absorb = [&](RobotId r, const Output& out) {
@@ -344,9 +359,9 @@ class Engine {
         if (roleless_will_retry(st)) repair_pending = true;
       }
       Violation v = Violation::none;
-      if (stale) v = Violation::S3;
-      else if (!detail::exclusive(cfg, h)) v = Violation::S1;
-      else if (quiet && !valid_quiet(cfg, h, repair_pending)) v = Violation::S2;
+      if (stale && on(Violation::S3)) v = Violation::S3;
+      else if (!detail::exclusive(cfg, h) && on(Violation::S1)) v = Violation::S1;
+      else if (quiet && !valid_quiet(cfg, h, repair_pending) && on(Violation::S2)) v = Violation::S2;
       if (v != Violation::none) {
         rr.violation = v;
         rr.violation_step = rr.executed.size() - 1;
@@ -398,7 +413,10 @@ class Engine {
   static constexpr std::uint64_t kSlotBits = 24;
 
   void finish_options() {
-    if (opt_.liveness && opt_.liveness_bound_us == 0) opt_.liveness_bound_us = liveness_bound(opt_.team, opt_.faults);
+    if (!opt_.liveness || opt_.liveness_bound_us != 0) return;
+    FaultConfig f = opt_.faults;  // priority delays lengthen every hop
+    if (opt_.schedule.pct_depth > 0) f.max_delay_us += static_cast<TimeUs>(opt_.team.robots - 1) * opt_.schedule.pct_slot_us;
+    opt_.liveness_bound_us = liveness_bound(opt_.team, f);
   }
 
   void clear() {
@@ -482,8 +500,9 @@ class Engine {
   void record(const Step& s) {
     if (opt_.record) res_.trace.push_back(s);
   }
+  bool checking(Violation v) const { return (opt_.check >> static_cast<unsigned>(v)) & 1u; }
   void fail(Violation v, std::string why) {
-    if (!res_.ok()) return;
+    if (!res_.ok() || !checking(v)) return;
     res_.violation = v;
     res_.detail = std::move(why);
   }
@@ -603,7 +622,7 @@ class Engine {
     const bool quiet = in_flight_ == 0 && busy_ == 0;
     if (!quiet) return;
     const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots && retry_ == 0;
-    if (complete && held_ < cfg.roles) return fail(Violation::S2, describe_holdings(cfg, holdings()));
+    if (complete && held_ < cfg.roles && checking(Violation::S2)) return fail(Violation::S2, describe_holdings(cfg, holdings()));
   }
 
   void check_liveness() {
@@ -658,9 +677,9 @@ class Engine {
 /// the same property. `max_replays` bounds the work.
 template <class NodeT = Node>
 std::vector<Step> shrink(const TeamConfig& cfg, std::uint64_t seed, std::vector<Step> steps, Violation target,
-                         std::size_t max_replays = 20000) {
+                         std::size_t max_replays = 20000, std::uint8_t check = 0xFF) {
   auto fails = [&](const std::vector<Step>& s, std::vector<Step>* executed) {
-    const ReplayResult r = Engine<NodeT>::replay(cfg, seed, s);
+    const ReplayResult r = Engine<NodeT>::replay(cfg, seed, s, check);
     if (r.violation != target) return false;
     if (executed) executed->assign(r.executed.begin(), r.executed.begin() + static_cast<long>(r.violation_step) + 1);
     return true;
