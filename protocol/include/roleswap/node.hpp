@@ -19,6 +19,15 @@
 #include "roleswap/rng.hpp"
 #include "roleswap/types.hpp"
 
+// Fault points for the chaos fuzzer (FoundationDB's BUGGIFY): `false` in every normal build, so the
+// sites below compile away; a fuzzer build defines ROLESWAP_FAULT_POINTS and gets the decider from
+// fuzz/include/roleswap/fuzz/fault_points.hpp (outside the core).
+#if defined(ROLESWAP_FAULT_POINTS)
+#include "roleswap/fuzz/fault_points.hpp"
+#elif !defined(ROLESWAP_FAULT_POINT)
+#define ROLESWAP_FAULT_POINT(site) false
+#endif
+
 namespace roleswap {
 
 /// Where a node is in the protocol. A node is a participant in someone's attempt, or the initiator of
@@ -300,7 +309,7 @@ class Node {
 
   /// Time passed. Fires the timer when `now` has reached the deadline; otherwise does nothing.
   void tick(TimeUs now, Output& out) {
-    if (s_.deadline == kNever || now < s_.deadline) return;
+    if (s_.deadline == kNever || (now < s_.deadline && !ROLESWAP_FAULT_POINT(timer_early))) return;
     s_.deadline = kNever;
     on_timer(now, out);
   }
@@ -765,6 +774,7 @@ class Node {
       if (r != s_.self) send(out, type, r, ack_wanted);
   }
   void reply(Output& out, MsgType type, RobotId to, const Attempt& attempt, std::uint8_t detail = 0) {
+    if (type != MsgType::nack && ROLESWAP_FAULT_POINT(ack_swallowed)) return;
     Message m = make(type, to, attempt);
     m.detail = detail;
     if (type == MsgType::nack) m.hint_seq = s_.attempt.seq > s_.seq ? s_.attempt.seq : s_.seq;
