@@ -49,6 +49,9 @@ find_package(nlohmann_json REQUIRED)
 add_library(roleswap_fuzz STATIC src/engine.cpp src/report.cpp)
 add_library(roleswap::fuzz ALIAS roleswap_fuzz)
 target_link_libraries(roleswap_fuzz PUBLIC roleswap::faults nlohmann_json::nlohmann_json)
+# The fuzzer runs the core with its fault points live (fault_points.hpp); every target that links
+# roleswap::fuzz compiles Node the same way. Nothing else defines this: normal builds compile them out.
+target_compile_definitions(roleswap_fuzz PUBLIC ROLESWAP_FAULT_POINTS)
 roleswap_warnings(roleswap_fuzz)
 add_executable(roleswap-fuzz src/roleswap_fuzz.cpp)
 target_link_libraries(roleswap-fuzz PRIVATE roleswap::fuzz)

@@ -98,6 +98,12 @@ std::string steps_text(const TeamConfig& team, const std::vector<Step>& steps) {
       case StepKind::timer:
       case StepKind::crash: s += "robot " + std::to_string(st.robot); break;
     }
+    if (st.fault_hits != 0) {
+      s += " [fault points:";
+      for (std::uint8_t site = 0; site < kFaultSiteCount; ++site)
+        if ((st.fault_hits >> (16 * site)) & 0xFFFFu) s += std::string(" ") + to_string(static_cast<FaultSite>(site));
+      s += "]";
+    }
     s += "\n";
   }
   return s;
@@ -112,6 +118,7 @@ json replay_json(const TeamConfig& team, std::uint64_t seed, Violation property,
   std::uint32_t initiators = 0;
   for (const Step& s : steps) {
     json j = {{"kind", to_string(s.kind)}, {"at_us", s.at}, {"now_us", s.now}};
+    if (s.fault_hits != 0) j["fault_hits"] = s.fault_hits;  // the fuzzer's own key: fault points that fired
     switch (s.kind) {
       case StepKind::deliver:
       case StepKind::drop:
@@ -218,6 +225,7 @@ ReplayFile parse_replay(const json& j) {
     if (!known) throw std::invalid_argument("replay: unknown step kind '" + kind + "'");
     s.at = sj.value("at_us", TimeUs{0});
     s.now = sj.value("now_us", s.at);
+    s.fault_hits = sj.contains("fault_hits") ? ranged<std::uint32_t>(sj, "fault_hits", 0, 0xFFFFFFFFl) : 0;
     if (sj.contains("message")) {
       s.msg = message_from(sj["message"], t.robots);
       s.msg.team = t.team_id;  // the explorer's format leaves the team out: it is the config's

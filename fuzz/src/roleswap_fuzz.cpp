@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   double seconds = 0, loss = 0, dup = 0, crash = 0, partition = 0, skew = 0, run_seconds = 3.0;
   bool reorder = false, swarm = false, liveness = false, no_shrink = false;
   std::uint32_t pct = 0;
+  double fault_points = 0;
   double pct_slot_ms = 20;
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback");
   auto* robots_opt = app.add_option("--robots", robots, "team size, 2..16")->check(CLI::Range(2, 16));
@@ -79,6 +80,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-shrink", no_shrink, "write the whole failing trace, unshrunk");
   app.add_option("--pct", pct, "PCT-style priority scheduling with this depth (0 = off): robot priorities, depth-1 change points")
       ->check(CLI::Range(0, 64));
+  app.add_option("--fault-points", fault_points,
+                 "share of the core's fault points (early timer, swallowed ack) switched on per run, 0..1")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--pct-slot-ms", pct_slot_ms, "PCT: extra delay per priority rank, ms")->check(CLI::Range(0.0, 10000.0));
   try {
     app.parse(argc, argv);
@@ -121,6 +125,8 @@ int main(int argc, char** argv) {
   json violations = json::array();
   std::uint64_t steps = 0, messages = 0, done = 0;
   SwapStats swaps;
+  std::array<std::uint64_t, kFaultSiteCount> point_hits{};
+  std::uint64_t runs_with_points = 0;
   std::array<std::uint16_t, 8> coverage{};
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
@@ -143,6 +149,7 @@ int main(int argc, char** argv) {
     opt.faults = faults;
     opt.liveness = liveness;
     opt.schedule.pct_depth = pct;
+    opt.fault_points.share = fault_points;
     opt.schedule.pct_slot_us = static_cast<TimeUs>(pct_slot_ms * 1000);
     if (const std::string err = faults.validate(); !err.empty()) {
       std::fprintf(stderr, "roleswap-fuzz: %s\n", err.c_str());
@@ -165,6 +172,8 @@ int main(int argc, char** argv) {
     swaps.rolled_back += r.swaps.rolled_back;
     swaps.roleless_robot_seconds += r.swaps.roleless_robot_seconds;
     for (std::size_t k = 0; k < 8; ++k) coverage[k] |= r.coverage[k];
+    for (std::size_t k = 0; k < kFaultSiteCount; ++k) point_hits[k] += r.fault_point_hits[k];
+    runs_with_points += r.fault_sites_on != 0;
     if (r.ok()) continue;
     opt.record = true;
     engine->reset(opt);
@@ -207,6 +216,11 @@ int main(int argc, char** argv) {
                  {"liveness", liveness},
                  {"pct_depth", pct}};
   if (liveness) report["liveness_bound_us"] = bound;
+  if (fault_points > 0) {
+    json sites = json::object();
+    for (std::uint8_t k = 0; k < kFaultSiteCount; ++k) sites[to_string(static_cast<FaultSite>(k))] = point_hits[k];
+    report["fault_points"] = {{"share", fault_points}, {"runs_with_sites_on", runs_with_points}, {"hits", sites}};
+  }
   if (!swarm) report["faults"] = json::parse(base.to_json());
   if (json_out == "-") {
     std::cout << report.dump(1) << "\n";

@@ -188,6 +188,74 @@ TEST(ChaosFuzzer, PriorityScheduleIsDeterministicAndReordersRobots) {
   EXPECT_NE(steps_text(o.team, Engine<>(plain).run().trace), steps_text(o.team, a.trace));
 }
 
+TEST(ChaosFuzzerFaultPoints, SitesFireAndTheHardenedCoreSurvives) {
+  std::array<std::uint64_t, kFaultSiteCount> hits{};
+  for (std::uint64_t s = 200; s < 210; ++s) {
+    RunOptions o = hostile(11, s);
+    o.fault_points.share = 1.0;
+    const RunResult r = Engine<>(o).run();
+    ASSERT_TRUE(r.ok()) << "seed " << s << ": " << to_string(r.violation) << " " << r.detail;
+    EXPECT_EQ(r.fault_sites_on, (1u << kFaultSiteCount) - 1u);
+    for (std::size_t k = 0; k < kFaultSiteCount; ++k) hits[k] += r.fault_point_hits[k];
+  }
+  EXPECT_GT(hits[static_cast<std::size_t>(FaultSite::timer_early)], 10u);
+  EXPECT_GT(hits[static_cast<std::size_t>(FaultSite::ack_swallowed)], 10u);
+}
+
+TEST(ChaosFuzzerFaultPoints, ShareSwitchesSitesPerRunAndRunsAreDeterministic) {
+  int on = 0, runs = 0;
+  for (std::uint64_t s = 1; s <= 40; ++s) {
+    RunOptions o = hostile(4, s);
+    o.fault_points.share = 0.5;
+    const RunResult a = Engine<>(o).run();
+    const RunResult b = Engine<>(o).run();
+    EXPECT_EQ(steps_text(o.team, a.trace), steps_text(o.team, b.trace));
+    EXPECT_EQ(a.fault_point_hits, b.fault_point_hits);
+    on += __builtin_popcount(a.fault_sites_on);
+    runs += kFaultSiteCount;
+  }
+  EXPECT_GT(on, runs / 4);      // about half the sites of each run are on
+  EXPECT_LT(on, 3 * runs / 4);
+  RunOptions off = hostile(4, 1);
+  const RunResult r = Engine<>(off).run();
+  EXPECT_EQ(r.fault_sites_on, 0u);
+  EXPECT_EQ(r.fault_point_hits[0] + r.fault_point_hits[1], 0u);
+}
+
+#ifdef ROLESWAP_HAVE_MUTANTS
+TEST(ChaosFuzzerFaultPoints, SwallowedAcksAloneCatchSkipRollbackWithAReplayThatReproduces) {
+  // No network fault at all: only the core's fault points. Swallowed acknowledgements make SWAP
+  // phases fail, released robots are told ABORT, and the mutant's robot skips its roll-back (S2
+  // without repair). The replay answers the sites from the recorded bits.
+  using M = mutants::SkipRollback;
+  RunOptions o = lossy(Variant::hardened, 3, 1, 0);
+  o.duration_us = 1'000'000;
+  o.initiate_mean_us = 5'000;
+  o.team.timing.max_resends = 1;
+  o.team.timing.lock_retries = 0;
+  o.team.timing.auto_repair = false;
+  o.fault_points.share = 1.0;
+  std::uint64_t seed = 0;
+  const RunResult r = first_violation<M>(o, 10, &seed);
+  ASSERT_FALSE(r.ok()) << "not caught in 10 runs";
+  EXPECT_EQ(r.violation, Violation::S2);
+  const std::vector<Step> shrunk = shrink<M>(o.team, seed, r.trace, r.violation);
+  bool swallowed = false;
+  for (const Step& st : shrunk) swallowed = swallowed || (st.fault_hits >> 16) != 0;
+  EXPECT_TRUE(swallowed) << steps_text(o.team, shrunk);
+  EXPECT_LE(shrunk.size(), 40u) << steps_text(o.team, shrunk);
+  const ReplayFile f = parse_replay(replay_json(o.team, seed, r.violation, shrunk, o.faults, r.trace.size()));
+  EXPECT_EQ(Engine<M>::replay(f.team, f.seed, f.steps).violation, Violation::S2);
+  // Without the recorded bits the same steps break nothing: the sites made the difference.
+  std::vector<Step> plain = f.steps;
+  for (Step& st : plain) st.fault_hits = 0;
+  EXPECT_EQ(Engine<M>::replay(f.team, f.seed, plain).violation, Violation::none);
+  // And the real core stays safe under the same runs.
+  std::uint64_t unused = 0;
+  EXPECT_TRUE(first_violation<Node>(o, static_cast<int>(seed - o.seed) + 1, &unused).ok());
+}
+#endif
+
 TEST(ChaosFuzzer, ReplayFileRejectsGarbage) {
   EXPECT_THROW(parse_replay(nlohmann::json::parse(R"({"format":"other"})")), std::invalid_argument);
   EXPECT_THROW(parse_replay(nlohmann::json::parse(

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "roleswap/fuzz/fault_model.hpp"
+#include "roleswap/fuzz/fault_points.hpp"
 #include "roleswap/roleswap.hpp"
 #include "roleswap/wire.hpp"
 
@@ -39,6 +40,15 @@ struct Step {
   TimeUs now = 0;            ///< the robot's local clock reading handed to the node
   Message msg{};             ///< deliver / drop / duplicate
   Assignment proposal{};     ///< initiate
+  /// Fault points that misbehaved in this step: bit 16*site + k is the k-th evaluation of that site
+  /// (first 16 per site). A replay answers the sites from these bits, so it does what the run did.
+  std::uint32_t fault_hits = 0;
+};
+
+/// Fault points inside the core (fault_points.hpp; only in builds with ROLESWAP_FAULT_POINTS).
+struct FaultPointOptions {
+  double share = 0.0;  ///< [0, 1]: each site is switched on for a run with this probability
+  double fire = 0.25;  ///< [0, 1]: an on site misbehaves at this share of its evaluations
 };
 
 struct SwapStats {
@@ -69,6 +79,7 @@ struct RunOptions {
   bool record = true;                     ///< keep the trace (needed for a replay file; off for speed,
                                           ///< then re-run a failing seed with it on: runs are deterministic)
   Schedule schedule{};
+  FaultPointOptions fault_points{};
   /// Bit per Violation value: the properties checked (the explorer checks each on its own; a mutant
   /// test may want S1 where a disabled repair would trip S2 first).
   std::uint8_t check = 0xFF;
@@ -88,6 +99,8 @@ struct RunResult {
   SwapStats swaps{};
   std::array<std::uint16_t, 8> coverage{};  ///< bit (message type) per node phase, from deliveries
   std::vector<Step> trace;
+  std::array<std::uint64_t, kFaultSiteCount> fault_point_hits{};  ///< misbehaviours per site
+  std::uint8_t fault_sites_on = 0;                                ///< bit per site switched on this run
   TimeUs end_us = 0;
   bool ok() const { return violation == Violation::none; }
 };
@@ -161,6 +174,21 @@ inline Assignment random_proposal(const TeamConfig& cfg, SplitMix64& rng) {
 }
 }  // namespace detail
 
+/// Answers fault points from a step's recorded bits (replays and shrinking).
+struct RecordedPoints final : FaultPointDecider {
+  std::uint32_t bits = 0;
+  std::array<std::uint8_t, kFaultSiteCount> evals{};
+  void begin(std::uint32_t b) {
+    bits = b;
+    evals = {};
+  }
+  bool hit(FaultSite s) override {
+    const auto i = static_cast<std::size_t>(s);
+    const unsigned k = evals[i]++;
+    return k < 16 && ((bits >> (16 * i + k)) & 1u) != 0;
+  }
+};
+
 template <class NodeT = Node>
 class Engine {
  public:
@@ -188,6 +216,8 @@ class Engine {
     const TimeUs stop_faults = opt_.liveness ? opt_.faults.faults_until_us : kNever;
     const TimeUs end = opt_.liveness ? stop_faults + opt_.liveness_bound_us : opt_.duration_us;
     start_priorities(end);
+    start_fault_points();
+    FaultPointScope scope(decider_.sites_on ? &decider_ : nullptr);
     for (const FaultEvent& e : net_.events(-1, end)) {
       if (e.kind == FaultEvent::Kind::crash) push(e.at, Ev::crash, e.robot, 0);
       if (e.kind == FaultEvent::Kind::restart) push(e.at, Ev::restart, e.robot, 0);
@@ -204,6 +234,7 @@ class Engine {
       now = at;
       const RobotId r = ev.robot;
       out.clear();
+      decider_.begin();
       switch (ev.kind) {
         case Ev::deliver: {
           --in_flight_;
@@ -219,6 +250,19 @@ class Engine {
           res_.coverage[static_cast<std::size_t>(before.phase) & 7] |= static_cast<std::uint16_t>(1u << ((static_cast<unsigned>(m.type) - 1) & 15));
           record({StepKind::deliver, r, now, t, m, {}});
           if (detail::stale_acted(cfg, before, m, state(r), out)) fail(Violation::S3, "robot " + std::to_string(r) + " acted on a stale " + to_string(m.type));
+          absorb(r, out, now);
+          break;
+        }
+        case Ev::early_timer: {
+          // A chance for the timer_early site: tick before the deadline; the node ignores it unless
+          // the site misbehaves.
+          if (down_[r] || ev.gen != timer_gen_[r]) break;
+          const TimeUs t = local(r, now);
+          if (t >= state(r).deadline) break;
+          nodes_[r].tick(t, out);
+          if (decider_.bits == 0) break;
+          ++res_.steps;
+          record({StepKind::timer, r, now, t, {}, {}});
           absorb(r, out, now);
           break;
         }
@@ -277,6 +321,8 @@ class Engine {
   static ReplayResult replay(const TeamConfig& cfg, std::uint64_t seed, const std::vector<Step>& steps,
                              std::uint8_t check = 0xFF) {
     auto on = [check](Violation v) { return ((check >> static_cast<unsigned>(v)) & 1u) != 0; };
+    RecordedPoints points;
+    FaultPointScope scope(&points);
     ReplayResult rr;
     std::vector<NodeT> nodes;
     std::array<Durable, kMaxRobots> durable{};
@@ -312,6 +358,7 @@ class Engine {
       s.now = std::max(s.now, last[r]);
       Output out;
       bool stale = false;
+      points.begin(s.fault_hits);
       switch (s.kind) {
         case StepKind::deliver: {
           const long i = find(s.msg);
@@ -399,7 +446,7 @@ class Engine {
   // Events live in a pool; the heap orders compact (time, key) pairs, key = (order << 24) | slot, so
   // that ties break by push order (determinism) and sifting moves 16 bytes, not whole messages.
   struct Ev {
-    enum Kind : std::uint8_t { deliver, timer, initiate, crash, restart };
+    enum Kind : std::uint8_t { deliver, timer, early_timer, initiate, crash, restart };
     Kind kind = deliver;
     RobotId robot = 0;
     std::uint32_t gen = 0;
@@ -497,8 +544,10 @@ class Engine {
     last_local_[r] = l;
     return l;
   }
-  void record(const Step& s) {
-    if (opt_.record) res_.trace.push_back(s);
+  void record(Step s) {
+    if (!opt_.record) return;
+    if (s.kind == StepKind::deliver || s.kind == StepKind::timer || s.kind == StepKind::initiate) s.fault_hits = decider_.bits;
+    res_.trace.push_back(s);
   }
   bool checking(Violation v) const { return (opt_.check >> static_cast<unsigned>(v)) & 1u; }
   void fail(Violation v, std::string why) {
@@ -513,7 +562,46 @@ class Engine {
     ++timer_gen_[r];
     scheduled_deadline_[r] = d;
     if (d == kNever || down_[r]) return;
-    push(std::max(now, net_.true_time(r, d)), Ev::timer, r, timer_gen_[r]);
+    const TimeUs at = std::max(now, net_.true_time(r, d));
+    push(at, Ev::timer, r, timer_gen_[r]);
+    if (decider_.on(FaultSite::timer_early) && at > now + 1)
+      push(now + 1 + static_cast<TimeUs>(decider_.rng.below(static_cast<std::uint64_t>(at - now - 1))), Ev::early_timer, r,
+           timer_gen_[r]);
+  }
+
+  // ---- fault points ------------------------------------------------------------------------------
+  /// The run's decider: which sites are on (drawn per run), then a draw per evaluation of an on site.
+  struct RunPoints final : FaultPointDecider {
+    SplitMix64 rng{0};
+    std::uint8_t sites_on = 0;
+    double fire = 0;
+    std::uint32_t bits = 0;
+    std::array<std::uint8_t, kFaultSiteCount> evals{};
+    std::array<std::uint64_t, kFaultSiteCount>* hits = nullptr;
+    bool on(FaultSite s) const { return (sites_on >> static_cast<unsigned>(s)) & 1u; }
+    void begin() {
+      bits = 0;
+      evals = {};
+    }
+    bool hit(FaultSite s) override {
+      if (!on(s)) return false;
+      const auto i = static_cast<std::size_t>(s);
+      const unsigned k = evals[i]++;
+      if (rng.unit() >= fire || k >= 16) return false;
+      bits |= 1u << (16 * i + k);
+      ++(*hits)[i];
+      return true;
+    }
+  };
+  void start_fault_points() {
+    decider_ = RunPoints{};
+    decider_.hits = &res_.fault_point_hits;
+    if (opt_.fault_points.share <= 0) return;
+    decider_.rng = SplitMix64(derive_seed(opt_.seed, 0xB0661F));
+    decider_.fire = opt_.fault_points.fire;
+    for (std::uint8_t i = 0; i < kFaultSiteCount; ++i)
+      if (decider_.rng.unit() < opt_.fault_points.share) decider_.sites_on = static_cast<std::uint8_t>(decider_.sites_on | (1u << i));
+    res_.fault_sites_on = decider_.sites_on;
   }
 
   // ---- PCT-style priorities (see Schedule) --------------------------------------------------------
@@ -660,6 +748,7 @@ class Engine {
   std::array<std::uint8_t, kMaxRobots> priority_{};
   std::vector<TimeUs> change_points_;
   std::size_t next_change_ = 0;
+  RunPoints decider_{};
   RunResult res_{};
 
   static std::array<TimeUs, kMaxRobots> filled_never() {

@@ -62,4 +62,8 @@ class FaultPointScope {
 
 }  // namespace roleswap::fuzz
 
+// Only fault-point builds see the sites live: a normal build that includes this header (to name the
+// types) keeps node.hpp's `false`, so every translation unit of a program agrees on Node.
+#if defined(ROLESWAP_FAULT_POINTS)
 #define ROLESWAP_FAULT_POINT(site) (::roleswap::fuzz::fault_point(::roleswap::fuzz::FaultSite::site))
+#endif
