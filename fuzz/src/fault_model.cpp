@@ -61,6 +61,46 @@ std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) {
   return s.next();
 }
 
+std::optional<std::pair<TimeUs, TimeUs>> parse_ms_range(std::string_view text, double max_ms, bool allow_single) {
+  auto number = [max_ms](std::string_view t) -> std::optional<TimeUs> {
+    // Digits, optionally one '.' and up to three more digits (microsecond resolution).
+    if (t.empty() || t.size() > 16) return std::nullopt;
+    std::int64_t whole = 0, frac = 0;
+    int frac_digits = -1;
+    for (char c : t) {
+      if (c == '.') {
+        if (frac_digits >= 0) return std::nullopt;
+        frac_digits = 0;
+        continue;
+      }
+      if (c < '0' || c > '9') return std::nullopt;
+      if (frac_digits < 0) {
+        whole = whole * 10 + (c - '0');
+        if (whole > 1'000'000'000) return std::nullopt;
+      } else if (++frac_digits <= 3) {
+        frac = frac * 10 + (c - '0');
+      } else {
+        return std::nullopt;
+      }
+    }
+    if (frac_digits == 0 || t.front() == '.') return std::nullopt;  // "5." and ".5" are typos
+    for (int d = frac_digits < 0 ? 0 : frac_digits; d < 3; ++d) frac *= 10;
+    const TimeUs us = whole * 1000 + frac;
+    if (static_cast<double>(us) > max_ms * 1000.0) return std::nullopt;
+    return us;
+  };
+  const auto dots = text.find("..");
+  if (dots == std::string_view::npos) {
+    if (!allow_single) return std::nullopt;
+    const auto v = number(text);
+    if (!v) return std::nullopt;
+    return std::pair{*v, *v};
+  }
+  const auto lo = number(text.substr(0, dots)), hi = number(text.substr(dots + 2));
+  if (!lo || !hi || *hi < *lo) return std::nullopt;
+  return std::pair{*lo, *hi};
+}
+
 TimeUs exponential_us(SplitMix64& rng, double mean_us) {
   if (mean_us <= 0) {
     rng.next();  // keep the number of draws independent of the rate
@@ -109,8 +149,11 @@ std::string FaultConfig::validate() const {
   if (tail != LatencyTail::exponential && tail != LatencyTail::pareto) return "unknown latency tail";
   if (!(pareto_alpha > 1.0 && pareto_alpha <= 10.0)) return "pareto_alpha must be in (1, 10]";
   if (!in(max_delay_us, min_delay_us, 60 * kSecond)) return "max_delay_us must be in [min_delay_us, 60 s]";
-  if (!in(jitter_us, 0, 10 * kSecond)) return "jitter_us must be in [0, 10 s]";
+  if (!in(jitter_us, 0, 60 * kSecond)) return "jitter_us must be in [0, 60 s]";
   if (!reorder && jitter_us != 0) return "jitter_us needs reorder on";
+  if (!in(hold_back, 0.0, 1.0)) return "hold_back must be in [0, 1]";
+  if (!in(hold_back_us, 0, 60 * kSecond)) return "hold_back_us must be in [0, 60 s]";
+  if (!reorder && hold_back > 0) return "hold_back needs reorder on";
   if (!in(loss, 0.0, 1.0)) return "loss must be in [0, 1]";
   if (!in(p_good_to_bad, 0.0, 1.0)) return "p_good_to_bad must be in [0, 1]";
   if (!(p_bad_to_good > 0.0 && p_bad_to_good <= 1.0)) return "p_bad_to_good must be in (0, 1]";
@@ -141,6 +184,7 @@ std::string FaultConfig::describe() const {
   if (tail == LatencyTail::pareto) lat += ", alpha " + fmt_double(pareto_alpha);
   line(lat + "), at most " + fmt_time(max_delay_us));
   line(std::string("reordering: ") + (reorder ? "on, jitter " + fmt_time(jitter_us) : "off (FIFO links)"));
+  if (hold_back > 0) line("hold back: " + fmt_double(hold_back) + " of messages by " + fmt_time(hold_back_us));
   line("loss: " + fmt_double(loss));
   if (bursty)
     line("bursty loss: on, good->bad " + fmt_double(p_good_to_bad) + ", bad->good " + fmt_double(p_bad_to_good) +
@@ -191,6 +235,10 @@ std::string FaultConfig::to_json() const {
   num("max_delay_us", max_delay_us);
   boolean("reorder", reorder);
   num("jitter_us", jitter_us);
+  if (hold_back > 0) {
+    dbl("hold_back", hold_back);
+    num("hold_back_us", hold_back_us);
+  }
   dbl("loss", loss);
   boolean("bursty", bursty);
   dbl("p_good_to_bad", p_good_to_bad);
@@ -603,13 +651,19 @@ SendVerdict FaultyNetwork::send(RobotId from, RobotId to, TimeUs now, std::size_
   }
   TimeUs arrival = depart + base_latency;
   if (cfg_.reorder) {
-    if (cfg_.jitter_us > 0) arrival += static_cast<TimeUs>(SplitMix64(u_jitter).below(static_cast<std::uint64_t>(cfg_.jitter_us) + 1));
+    SplitMix64 jitter(u_jitter);
+    if (cfg_.jitter_us > 0) arrival += static_cast<TimeUs>(jitter.below(static_cast<std::uint64_t>(cfg_.jitter_us) + 1));
+    if (cfg_.hold_back > 0 && jitter.unit() < cfg_.hold_back) {
+      arrival += cfg_.hold_back_us;
+      v.held_back = true;
+    }
   } else {
     arrival = std::max(arrival, link.last_arrival);
   }
   if (down(to, arrival)) return drop(DropReason::crashed);
   if (cut(from, to, arrival)) return drop(DropReason::partition);
   link.last_arrival = std::max(link.last_arrival, arrival);
+  if (v.held_back) ++stats_.held_back;
   v.arrival[0] = arrival;
   v.copies = 1;
   // Duplicates: replays of this packet, each some time after the previous copy. A copy that would

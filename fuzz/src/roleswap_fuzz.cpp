@@ -6,7 +6,6 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <regex>
 
 #include "roleswap/fuzz/engine.hpp"
 #include "roleswap/fuzz/report.hpp"
@@ -101,13 +100,10 @@ int main(int argc, char** argv) {
     base.dup = dup;
     base.reorder = reorder;
     if (!delay.empty()) {
-      std::smatch m;
-      if (!std::regex_match(delay, m, std::regex(R"((\d+(?:\.\d+)?)\.\.(\d+(?:\.\d+)?))")))
-        throw CLI::ValidationError("--delay-ms", "must be LO..HI, e.g. 1..20");
-      const double lo = std::stod(m[1]), hi = std::stod(m[2]);
-      if (hi < lo || hi > 60000) throw CLI::ValidationError("--delay-ms", "needs LO <= HI <= 60000");
-      base.min_delay_us = static_cast<TimeUs>(lo * 1000);
-      base.max_delay_us = static_cast<TimeUs>(hi * 1000);
+      const auto range = parse_ms_range(delay, 60'000);
+      if (!range) throw CLI::ValidationError("--delay-ms", "must be LO..HI milliseconds with 0 <= LO <= HI <= 60000, e.g. 1..20");
+      base.min_delay_us = range->first;
+      base.max_delay_us = range->second;
       base.mean_extra_delay_us = (base.max_delay_us - base.min_delay_us) / 2;
       if (reorder) base.jitter_us = base.max_delay_us - base.min_delay_us;
     } else if (reorder) {

@@ -1,7 +1,6 @@
 #include "roleswap/sim/chaos_bus.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <stdexcept>
 
@@ -91,18 +90,9 @@ fuzz::FaultConfig apply_overrides(fuzz::FaultConfig c, const ChaosOverrides& o) 
 }
 
 std::optional<std::pair<double, double>> parse_delay_range(std::string_view text) {
-  const auto dots = text.find("..");
-  if (dots == std::string_view::npos) return std::nullopt;
-  auto number = [](std::string_view s) -> std::optional<double> {
-    if (s.empty()) return std::nullopt;
-    double v = 0;
-    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc{} || ptr != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
-    return v;
-  };
-  const auto lo = number(text.substr(0, dots)), hi = number(text.substr(dots + 2));
-  if (!lo || !hi || *lo < 0 || *hi < *lo || *hi > 10'000) return std::nullopt;
-  return std::pair{*lo, *hi};
+  const auto us = fuzz::parse_ms_range(text, 10'000);  // the fault model's one parser
+  if (!us) return std::nullopt;
+  return std::pair{static_cast<double>(us->first) / 1000.0, static_cast<double>(us->second) / 1000.0};
 }
 
 namespace {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -497,6 +498,47 @@ TEST(Determinism, LazyScheduleDoesNotDependOnQueryOrder) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(a[i].down == b[i].down && a[i].up == b[i].up);
   EXPECT_EQ(step.partitions(30'000'000).size(), jump.partitions(30'000'000).size());
+}
+
+TEST(MsRange, ParsesRangesAndSinglesInMicrosecondsWithTheCallersBound) {
+  using R = std::optional<std::pair<TimeUs, TimeUs>>;
+  EXPECT_EQ(parse_ms_range("1..20", 60'000), R(std::pair<TimeUs, TimeUs>{1'000, 20'000}));
+  EXPECT_EQ(parse_ms_range("0.5..2.25", 60'000), R(std::pair<TimeUs, TimeUs>{500, 2'250}));
+  EXPECT_EQ(parse_ms_range("0..0", 10), R(std::pair<TimeUs, TimeUs>{0, 0}));
+  EXPECT_EQ(parse_ms_range("10000..10000", 10'000), R(std::pair<TimeUs, TimeUs>{10'000'000, 10'000'000}));
+  EXPECT_EQ(parse_ms_range("5", 60'000, true), R(std::pair<TimeUs, TimeUs>{5'000, 5'000}));
+  EXPECT_FALSE(parse_ms_range("5", 60'000));  // a single value only when the caller allows it
+  EXPECT_FALSE(parse_ms_range("10000..10001", 10'000));
+  for (const char* bad : {"", "..", "a..b", "20..1", "-1..3", "1..2x", "1...2", "1..", "..2", "5.", ".5..1", "1.2.3..4",
+                          "0.0001..1", "1..99999999999", " 1..2", "1..2 "})
+    EXPECT_FALSE(parse_ms_range(bad, 60'000, true)) << "'" << bad << "'";
+}
+
+TEST(HoldBack, HeldMessagesAreOvertakenAndCountedWithoutShiftingOtherDraws) {
+  FaultConfig c;
+  c.robots = 2;
+  c.min_delay_us = 1'000;
+  c.mean_extra_delay_us = 0;
+  c.reorder = true;
+  c.jitter_us = 500;
+  FaultConfig held = c;
+  held.hold_back = 0.5;
+  held.hold_back_us = 10'000;
+  FaultyNetwork plain(c, 9), with(held, 9);
+  int n_held = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const SendVerdict a = plain.send(0, 1, i * 100, 44), b = with.send(0, 1, i * 100, 44);
+    ASSERT_TRUE(a.delivered() && b.delivered());
+    // Same draws: the arrival differs exactly by the hold when held.
+    EXPECT_EQ(b.arrival[0], a.arrival[0] + (b.held_back ? 10'000 : 0));
+    n_held += b.held_back;
+  }
+  EXPECT_NEAR(n_held / 2000.0, 0.5, 0.05);
+  EXPECT_EQ(with.stats().held_back, static_cast<std::uint64_t>(n_held));
+  FaultConfig bad = held;
+  bad.reorder = false;
+  bad.jitter_us = 0;
+  EXPECT_NE(bad.validate(), "");  // hold-back needs reordering
 }
 
 TEST(Swarm, OneSeedDrawsAValidConfigurationReproducibly) {

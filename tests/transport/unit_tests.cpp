@@ -198,6 +198,28 @@ TEST(Chaos, ReorderLetsLaterMessagesOvertake) {
   EXPECT_EQ(chaos.stats().reordered, 1u);
 }
 
+TEST(Chaos, DecisionsAreTheSharedFaultModels) {
+  // The decorator runs on roleswap::faults: every active submit is one FaultyNetwork::send, and its
+  // drops are the fault model's.
+  ChaosOptions o;
+  o.loss = 0.25;
+  o.duplicate = 0.1;
+  o.reorder = 0.05;
+  o.delay_min_us = 200;
+  o.delay_max_us = 900;
+  Chaos chaos(o, 5);
+  for (int i = 0; i < 1000; ++i) chaos.submit(lock_from(1, static_cast<RobotId>(2 + i % 2)), i * 10);
+  const auto& net = chaos.fault_model().stats();
+  EXPECT_EQ(net.sends, chaos.stats().submitted);
+  EXPECT_EQ(net.total_dropped(), chaos.stats().dropped);
+  EXPECT_EQ(net.held_back, chaos.stats().reordered);
+  EXPECT_GT(chaos.stats().reordered, 0u);
+  EXPECT_DOUBLE_EQ(chaos.fault_model().config().loss, 0.25);
+  ChaosOptions bad;
+  bad.loss = 2;
+  EXPECT_THROW(Chaos(bad, 1), std::invalid_argument);
+}
+
 TEST(Chaos, BadOptionsAreRefused) {
   ChaosOptions o;
   o.loss = 1.5;

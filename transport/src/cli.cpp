@@ -6,32 +6,12 @@
 #include <fstream>
 #include <iostream>
 
+#include "roleswap/fuzz/fault_model.hpp"
+
 namespace roleswap::transport {
 
-namespace {
-std::optional<TimeUs> parse_ms(const std::string& s) {
-  if (s.empty() || s.size() > 9) return std::nullopt;
-  TimeUs v = 0;
-  for (char c : s) {
-    if (c < '0' || c > '9') return std::nullopt;
-    v = v * 10 + (c - '0');
-  }
-  if (v > 60'000) return std::nullopt;
-  return v * 1000;
-}
-}  // namespace
-
 std::optional<std::pair<TimeUs, TimeUs>> parse_delay_range(const std::string& text) {
-  const auto dots = text.find("..");
-  if (dots == std::string::npos) {
-    auto v = parse_ms(text);
-    if (!v) return std::nullopt;
-    return std::make_pair(*v, *v);
-  }
-  auto lo = parse_ms(text.substr(0, dots));
-  auto hi = parse_ms(text.substr(dots + 2));
-  if (!lo || !hi || *hi < *lo) return std::nullopt;
-  return std::make_pair(*lo, *hi);
+  return fuzz::parse_ms_range(text, 60'000, /*allow_single=*/true);  // the fault model's one parser
 }
 
 std::optional<Variant> parse_variant(const std::string& text) {

@@ -19,7 +19,10 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "roleswap/rng.hpp"
@@ -76,7 +79,11 @@ struct FaultConfig {
   /// false: each directed link is FIFO (a copy never overtakes an earlier one on its link).
   /// true: copies may overtake; `jitter_us` adds uniform [0, jitter] on top of the latency.
   bool reorder = false;
-  TimeUs jitter_us = 0;               ///< [0, 10 s]
+  TimeUs jitter_us = 0;               ///< [0, 60 s]
+  /// With reorder: the chance that a message is held back `hold_back_us` more, so that later ones
+  /// overtake it (the DDS decorator's --reorder P). Drawn from the jitter draw: no extra draw.
+  double hold_back = 0.0;             ///< [0, 1]
+  TimeUs hold_back_us = 0;            ///< [0, 60 s]
 
   // ---- loss ---------------------------------------------------------------------------------------
   double loss = 0.0;                  ///< [0, 1] independent loss per message
@@ -140,6 +147,7 @@ struct SendVerdict {
   DropReason dropped = DropReason::none;
   std::uint8_t copies = 0;                      ///< 0 when dropped
   std::array<TimeUs, kMaxCopies> arrival{};     ///< true arrival time of each copy (arrival[0] = original)
+  bool held_back = false;                       ///< the original was held back (hold_back)
   bool delivered() const { return copies > 0; }
 };
 
@@ -185,6 +193,7 @@ struct FaultStats {
   std::uint64_t sends = 0;
   std::uint64_t copies_delivered = 0;  ///< deliveries scheduled, duplicates included
   std::uint64_t duplicates = 0;
+  std::uint64_t held_back = 0;
   std::array<std::uint64_t, kDropReasonCount> dropped{};
   std::uint64_t total_dropped() const;
 };
@@ -263,6 +272,11 @@ class FaultyNetwork {
   std::array<std::vector<CrashEpisode>, kMaxRobots> crashes_{};
   FaultStats stats_{};
 };
+
+/// Parses a millisecond range "LO..HI" (decimals allowed, e.g. "0.5..20"), or one value "N" (= N..N)
+/// when `allow_single`, into microseconds. nullopt unless 0 <= LO <= HI <= max_ms and both parse
+/// completely. The one parser of the project's --delay-ms style options (fuzzer, simulator, DDS).
+std::optional<std::pair<TimeUs, TimeUs>> parse_ms_range(std::string_view text, double max_ms, bool allow_single = false);
 
 /// A draw from Exp(mean), in microseconds (>= 0), from one uniform.
 TimeUs exponential_us(SplitMix64& rng, double mean_us);
