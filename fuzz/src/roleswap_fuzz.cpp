@@ -5,7 +5,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <regex>
+#include <optional>
 
 #include "roleswap/fuzz/engine.hpp"
 #include "roleswap/fuzz/report.hpp"
@@ -54,6 +54,9 @@ int main(int argc, char** argv) {
   std::uint64_t runs = 0, seed = 1;
   double seconds = 0, loss = 0, dup = 0, crash = 0, partition = 0, skew = 0, run_seconds = 3.0;
   bool reorder = false, swarm = false, liveness = false, no_shrink = false;
+  std::uint32_t pct = 0;
+  double fault_points = 0;
+  double pct_slot_ms = 20;
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback");
   auto* robots_opt = app.add_option("--robots", robots, "team size, 2..16")->check(CLI::Range(2, 16));
   auto* runs_opt = app.add_option("--runs", runs, "number of seeded runs");
@@ -74,6 +77,12 @@ int main(int argc, char** argv) {
   app.add_option("--replay-dir", replay_dir, "where replay files of violations are written");
   app.add_option("--run-seconds", run_seconds, "simulated seconds per run")->check(CLI::Range(0.01, 3600.0));
   app.add_flag("--no-shrink", no_shrink, "write the whole failing trace, unshrunk");
+  app.add_option("--pct", pct, "PCT-style priority scheduling with this depth (0 = off): robot priorities, depth-1 change points")
+      ->check(CLI::Range(0, 64));
+  app.add_option("--fault-points", fault_points,
+                 "share of the core's fault points (early timer, swallowed ack) switched on per run, 0..1")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--pct-slot-ms", pct_slot_ms, "PCT: extra delay per priority rank, ms")->check(CLI::Range(0.0, 10000.0));
   try {
     app.parse(argc, argv);
     if (replay_file.empty() && runs == 0 && seconds == 0) throw CLI::ValidationError("one of --runs or --seconds is required");
@@ -91,13 +100,10 @@ int main(int argc, char** argv) {
     base.dup = dup;
     base.reorder = reorder;
     if (!delay.empty()) {
-      std::smatch m;
-      if (!std::regex_match(delay, m, std::regex(R"((\d+(?:\.\d+)?)\.\.(\d+(?:\.\d+)?))")))
-        throw CLI::ValidationError("--delay-ms", "must be LO..HI, e.g. 1..20");
-      const double lo = std::stod(m[1]), hi = std::stod(m[2]);
-      if (hi < lo || hi > 60000) throw CLI::ValidationError("--delay-ms", "needs LO <= HI <= 60000");
-      base.min_delay_us = static_cast<TimeUs>(lo * 1000);
-      base.max_delay_us = static_cast<TimeUs>(hi * 1000);
+      const auto range = parse_ms_range(delay, 60'000);
+      if (!range) throw CLI::ValidationError("--delay-ms", "must be LO..HI milliseconds with 0 <= LO <= HI <= 60000, e.g. 1..20");
+      base.min_delay_us = range->first;
+      base.max_delay_us = range->second;
       base.mean_extra_delay_us = (base.max_delay_us - base.min_delay_us) / 2;
       if (reorder) base.jitter_us = base.max_delay_us - base.min_delay_us;
     } else if (reorder) {
@@ -115,11 +121,14 @@ int main(int argc, char** argv) {
   json violations = json::array();
   std::uint64_t steps = 0, messages = 0, done = 0;
   SwapStats swaps;
+  std::array<std::uint64_t, kFaultSiteCount> point_hits{};
+  std::uint64_t runs_with_points = 0;
   std::array<std::uint16_t, 8> coverage{};
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   TimeUs bound = 0;
   std::string first_config;
+  std::optional<Engine<>> engine;
   for (std::uint64_t i = 0; runs ? i < runs : elapsed() < seconds; ++i) {
     const std::uint64_t s = seed + i;
     FaultConfig faults = base;
@@ -135,14 +144,21 @@ int main(int argc, char** argv) {
     if (liveness) faults.faults_until_us = opt.duration_us;
     opt.faults = faults;
     opt.liveness = liveness;
+    opt.schedule.pct_depth = pct;
+    opt.fault_points.share = fault_points;
+    opt.schedule.pct_slot_us = static_cast<TimeUs>(pct_slot_ms * 1000);
     if (const std::string err = faults.validate(); !err.empty()) {
       std::fprintf(stderr, "roleswap-fuzz: %s\n", err.c_str());
       return 2;
     }
     if (i == 0) first_config = faults.describe();
-    Engine<> engine(opt);
-    bound = engine.options().liveness_bound_us;
-    RunResult r = engine.run();
+    // Runs go untraced (the hot path then records nothing); a failing seed runs again with the trace
+    // on, which gives the same run: every choice comes from the seed.
+    opt.record = false;
+    if (engine) engine->reset(opt);
+    else engine.emplace(opt);
+    bound = engine->options().liveness_bound_us;
+    RunResult r = engine->run();
     ++done;
     steps += r.steps;
     messages += r.messages;
@@ -152,7 +168,12 @@ int main(int argc, char** argv) {
     swaps.rolled_back += r.swaps.rolled_back;
     swaps.roleless_robot_seconds += r.swaps.roleless_robot_seconds;
     for (std::size_t k = 0; k < 8; ++k) coverage[k] |= r.coverage[k];
+    for (std::size_t k = 0; k < kFaultSiteCount; ++k) point_hits[k] += r.fault_point_hits[k];
+    runs_with_points += r.fault_sites_on != 0;
     if (r.ok()) continue;
+    opt.record = true;
+    engine->reset(opt);
+    r = engine->run();
     // A violation: shrink (safety properties replay in async semantics), write the replay, report.
     std::vector<Step> shown = r.trace;
     if (!no_shrink && r.violation != Violation::liveness) shown = shrink(opt.team, s, r.trace, r.violation);
@@ -188,8 +209,14 @@ int main(int argc, char** argv) {
                    {"roleless_robot_seconds", swaps.roleless_robot_seconds}}},
                  {"seed", seed},
                  {"swarm", swarm},
-                 {"liveness", liveness}};
+                 {"liveness", liveness},
+                 {"pct_depth", pct}};
   if (liveness) report["liveness_bound_us"] = bound;
+  if (fault_points > 0) {
+    json sites = json::object();
+    for (std::uint8_t k = 0; k < kFaultSiteCount; ++k) sites[to_string(static_cast<FaultSite>(k))] = point_hits[k];
+    report["fault_points"] = {{"share", fault_points}, {"runs_with_sites_on", runs_with_points}, {"hits", sites}};
+  }
   if (!swarm) report["faults"] = json::parse(base.to_json());
   if (json_out == "-") {
     std::cout << report.dump(1) << "\n";
