@@ -11,7 +11,7 @@ swaps=${2:-200}
 domain=${3:-130}
 robot="$build/transport/roleswap-robot"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-"$(dirname "$0")/make-team-keys.sh" --team 1 --robots 4 --out "$work/keys" >/dev/null
+"$build/transport/roleswap-robot" keys --team 1 --robots 4 --out "$work/keys" >/dev/null
 run() {  # run MODE DOMAIN ARGS...
   mode=$1; dom=$2; shift 2
   pids=""

@@ -6,7 +6,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev librapidcheck-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev libxxhash-dev libabsl-dev libtbb-dev
   libeigen3-dev libode-dev
-  cyclonedds-dev cyclonedds-tools openssl
+  cyclonedds-dev cyclonedds-tools openssl libssl-dev
   clang libclang-rt-14-dev spin
   libpng-dev chromium
 )

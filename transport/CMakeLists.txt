@@ -32,8 +32,16 @@ else()
   message(WARNING "Cyclone DDS Security plugins not found: --secure relies on the loader's search path")
 endif()
 
+# `roleswap-robot keys`: team credentials made with OpenSSL's C API (libssl-dev), apart from the
+# transport library so that its other users (the simulator) do not link OpenSSL.
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+add_library(roleswap_transport_keys STATIC src/keys.cpp)
+add_library(roleswap::transport_keys ALIAS roleswap_transport_keys)
+target_link_libraries(roleswap_transport_keys PUBLIC roleswap::transport PRIVATE OpenSSL::Crypto)
+roleswap_warnings(roleswap_transport_keys)
+
 add_executable(roleswap-robot tools/robot_main.cpp)
-target_link_libraries(roleswap-robot PRIVATE roleswap::transport)
+target_link_libraries(roleswap-robot PRIVATE roleswap::transport roleswap::transport_keys)
 roleswap_warnings(roleswap-robot)
 
 add_executable(roleswap-monitor tools/monitor_main.cpp)

@@ -154,18 +154,8 @@ int main(int argc, char** argv) {
   app.add_flag("--persist", persist, "robots persist their durable state (--state-dir, no fsync)");
   app.add_flag("--pong", pong, "internal: be a pong side");
   app.add_flag("--pong-single", pong_single, "internal: also answer the single-peer pings");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  if (!parse_variant(variant)) {
-    std::cerr << "roleswap-bench-transport: unknown --variant\n";
-    return 2;
-  }
+  if (const auto rc = parse_command_line(app, argc, argv)) return *rc;
+  if (!parse_variant(variant)) return usage_error("roleswap-bench-transport", "unknown --variant");
   // Second safety net for anything that reads the environment: the loopback configuration.
   setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 0);
   const auto udomain = static_cast<std::uint32_t>(domain);

@@ -43,7 +43,7 @@ class SecurityTest : public ::testing::Test {
 
   std::string make_keys(int team, const std::string& name) {
     const std::string out = path(name);
-    const std::string cmd = std::string("sh '") + ROLESWAP_KEYS_SCRIPT + "' --team " + std::to_string(team) +
+    const std::string cmd = std::string("'") + ROLESWAP_ROBOT_PATH + "' keys --team " + std::to_string(team) +
                             " --robots 4 --out '" + out + "' >/dev/null";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     return out;
@@ -133,6 +133,7 @@ TEST_F(SecurityTest, ConfigurationNamesEveryFileAndMissingFilesAreReported) {
                            "dds_security_crypto"})
     EXPECT_NE(xml.find(part), std::string::npos) << part;
   EXPECT_THROW(security_config(keys, "robot9"), std::runtime_error);
+  EXPECT_NO_THROW(security_config(keys, "monitor"));
   EXPECT_THROW(load_team_key(keys + "/governance.p7s"), std::runtime_error);
   EXPECT_NO_THROW(load_team_key(keys + "/team.key"));
   // The governance document asks for what docs/security.md promises.
@@ -144,6 +145,67 @@ TEST_F(SecurityTest, ConfigurationNamesEveryFileAndMissingFilesAreReported) {
   // A bad --secure directory is a clear usage error, before DDS starts.
   ChildProcess bad({ROLESWAP_ROBOT_PATH, "--id", "0", "--secure", path("nowhere")}, path("bad.log"));
   EXPECT_EQ(bad.wait(10s), 2);
+}
+
+TEST_F(SecurityTest, KeysSubcommandMakesVerifiableCredentialsAndRefusesBadArguments) {
+  const std::string keys = make_keys(7, "keys");
+  namespace fs = std::filesystem;
+  // Every certificate chains to the identity CA, every document verifies against the permissions CA
+  // (the checks Cyclone's plugins make), with the subjects the grants name.
+  for (const std::string who : {"robot0", "robot1", "robot2", "robot3", "monitor"}) {
+    const std::string d = keys + "/" + who;
+    const std::string verify = "openssl verify -CAfile '" + keys + "/identity_ca.pem' '" + d + "/cert.pem' >/dev/null";
+    EXPECT_EQ(std::system(verify.c_str()), 0) << verify;
+    const std::string smime = "openssl smime -verify -text -in '" + d + "/permissions.p7s' -CAfile '" + keys +
+                              "/permissions_ca.pem' -out '" + d + "/verified.xml' 2>/dev/null";
+    EXPECT_EQ(std::system(smime.c_str()), 0) << smime;
+    std::ifstream a(d + "/verified.xml"), b(d + "/permissions.xml");
+    std::string va((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+    std::erase(va, '\r');  // S/MIME text is signed in canonical CRLF form
+    const std::string vb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(va, vb) << who << ": the signed text is the grant";
+    const std::string want = "CN=roleswap team 7 " + (who == "monitor" ? std::string("monitor") : "robot " + who.substr(5));
+    EXPECT_NE(vb.find("<subject_name>" + want + ",OU=team 7,O=roleswap</subject_name>"), std::string::npos) << vb;
+    const std::string subject = "openssl x509 -noout -subject -nameopt RFC2253 -in '" + d + "/cert.pem' | grep -q '" +
+                                want + ",OU=team 7,O=roleswap'";
+    EXPECT_EQ(std::system(subject.c_str()), 0) << subject;
+    EXPECT_EQ(fs::status(d + "/key.pem").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  }
+  const std::string gov = "openssl smime -verify -text -in '" + keys + "/governance.p7s' -CAfile '" + keys +
+                          "/permissions_ca.pem' -out /dev/null 2>/dev/null";
+  EXPECT_EQ(std::system(gov.c_str()), 0);
+  // A certificate of another team's CA does not verify against ours.
+  const std::string other = make_keys(7, "other");
+  const std::string cross = "openssl verify -CAfile '" + keys + "/identity_ca.pem' '" + other +
+                            "/robot1/cert.pem' >/dev/null 2>&1";
+  EXPECT_NE(std::system(cross.c_str()), 0);
+  EXPECT_EQ(fs::file_size(keys + "/team.key"), 32u);
+  EXPECT_EQ(fs::status(keys + "/team.key").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  for (const char* ca : {"/ca/identity_ca_key.pem", "/ca/permissions_ca_key.pem"})
+    EXPECT_EQ(fs::status(keys + ca).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+
+  // An existing directory is never overwritten without --force; bad arguments exit 2.
+  const auto run = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {ROLESWAP_ROBOT_PATH, "keys"});
+    ChildProcess p(args, path("keys.log"));
+    return p.wait(30s);
+  };
+  const auto before = fs::last_write_time(keys + "/robot0/cert.pem");
+  EXPECT_EQ(run({"--team", "7", "--robots", "4", "--out", keys}), 2);
+  EXPECT_EQ(fs::last_write_time(keys + "/robot0/cert.pem"), before);
+  EXPECT_EQ(run({"--team", "7", "--robots", "4", "--out", keys, "--force"}), 0);
+  EXPECT_NE(fs::last_write_time(keys + "/robot0/cert.pem"), before);
+  EXPECT_EQ(run({"--team", "0", "--robots", "4", "--out", path("k0")}), 2);
+  EXPECT_EQ(run({"--team", "1", "--robots", "17", "--out", path("k1")}), 2);
+  EXPECT_EQ(run({"--team", "1", "--robots", "4"}), 2);
+  EXPECT_EQ(run({"--team", "x", "--robots", "4", "--out", path("k2")}), 2);
+  EXPECT_EQ(run({"--team", "1", "--robots", "4", "--out", path("k3"), "--days", "0"}), 2);
+  EXPECT_FALSE(fs::exists(path("k0")) || fs::exists(path("k1")) || fs::exists(path("k2")) || fs::exists(path("k3")));
+  // The script is a wrapper around the subcommand.
+  const std::string script = std::string("ROLESWAP_ROBOT='") + ROLESWAP_ROBOT_PATH + "' sh '" + ROLESWAP_KEYS_SCRIPT +
+                             "' --team 2 --robots 2 --out '" + path("script") + "' >/dev/null";
+  EXPECT_EQ(std::system(script.c_str()), 0);
+  EXPECT_TRUE(fs::exists(path("script") + "/robot1/permissions.p7s"));
 }
 
 TEST_F(SecurityTest, SecureTeamSwapsAndTheSecureMonitorSeesNoConflict) {

@@ -51,4 +51,16 @@ std::string robot_partition(std::uint16_t team, std::uint8_t robot) {
   return team_partition(team) + ".robot." + std::to_string(robot);
 }
 
+std::string sender_partition(std::uint16_t team, std::uint8_t from) {
+  return team_partition(team) + ".from." + std::to_string(from);
+}
+
+std::string direct_partition(std::uint16_t team, std::uint8_t from, std::uint8_t to) {
+  return sender_partition(team, from) + ".to." + std::to_string(to);
+}
+
+std::string direct_partition_pattern(std::uint16_t team, std::uint8_t from) {
+  return sender_partition(team, from) + ".to.*";
+}
+
 }  // namespace roleswap::transport

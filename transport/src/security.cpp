@@ -21,7 +21,7 @@ std::string existing_file(const std::filesystem::path& p) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(p, ec))
     throw std::runtime_error("DDS Security: missing file '" + p.string() +
-                             "' (make it with scripts/make-team-keys.sh)");
+                             "' (make it with roleswap-robot keys)");
   return "file:" + std::filesystem::absolute(p).string();
 }
 std::string plugin(const char* name) {

@@ -29,16 +29,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> dds_config_add;
   app.add_option("--dds-config-add", dds_config_add, "XML file added to that configuration (repeatable)");
   std::string secure_dir;
-  app.add_option("--secure", secure_dir, "DDS Security: team directory made by scripts/make-team-keys.sh (uses DIR/monitor)");
+  app.add_option("--secure", secure_dir, "DDS Security: team directory made by `roleswap-robot keys` (uses DIR/monitor)");
   app.add_flag("-q,--quiet", quiet, "no log on stderr");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (const auto rc = parse_command_line(app, argc, argv)) return *rc;
   MonitorOptions o;
   o.team = paper_team(static_cast<std::uint16_t>(team), static_cast<std::uint8_t>(robots), Variant::hardened, false);
   o.domain_id = static_cast<std::uint32_t>(domain);
@@ -47,8 +40,7 @@ int main(int argc, char** argv) {
   try {
     if (!secure_dir.empty()) o.dds_config_add.push_back(security_config(secure_dir, "monitor"));
   } catch (const std::exception& e) {
-    std::cerr << "roleswap-monitor: " << e.what() << "\n";
-    return 2;
+    return usage_error("roleswap-monitor", e.what());
   }
   o.run_for_us = seconds > 0 ? static_cast<std::int64_t>(seconds * 1e6) : -1;
   const std::string prefix = "[monitor team " + std::to_string(team) + "] ";

@@ -7,6 +7,7 @@
 #include "roleswap/transport/cli.hpp"
 #include "roleswap/transport/dds.hpp"
 #include "roleswap/transport/driver.hpp"
+#include "roleswap/transport/keys.hpp"
 #include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
 
@@ -14,9 +15,12 @@ using namespace roleswap;
 using namespace roleswap::transport;
 
 int main(int argc, char** argv) {
+  // `roleswap-robot keys ...`: make a team's credentials (no DDS involved).
+  if (argc >= 2 && std::string(argv[1]) == "keys") return keys_main(argc - 1, argv + 1);
   SignalWaiter::block_signals();  // before DDS creates its threads
 
-  CLI::App app{"roleswap-robot: one robot running the role-swap protocol over Cyclone DDS"};
+  CLI::App app{"roleswap-robot: one robot running the role-swap protocol over Cyclone DDS\n"
+               "(roleswap-robot keys --help: make a team's credentials)"};
   int team = 1, id = -1, robots = 4, domain = 0;
   std::string variant_name = "hardened", delay = "0", json_path, state_dir, dds_config;
   double initiate_every_ms = 0, seconds = 0, loss = 0, duplicate = 0, reorder = 0;
@@ -64,21 +68,11 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config-add", dds_config_add, "XML file added to that configuration (repeatable)");
   std::string secure_dir, team_key_path;
   app.add_option("--secure", secure_dir,
-                 "DDS Security: team directory made by scripts/make-team-keys.sh (uses DIR/robot<ID>)");
+                 "DDS Security: team directory made by `roleswap-robot keys` (uses DIR/robot<ID>)");
   app.add_option("--team-key", team_key_path, "HMAC mode: tag and verify every protocol sample with this 32-byte key");
   app.add_flag("-q,--quiet", quiet, "no log on stderr");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  auto usage_error = [&](const std::string& msg) {
-    std::cerr << "roleswap-robot: " << msg << "\nRun with --help for more information.\n";
-    return 2;
-  };
+  if (const auto rc = parse_command_line(app, argc, argv)) return *rc;
+  const auto usage_error = [](const std::string& msg) { return transport::usage_error("roleswap-robot", msg); };
   const auto variant = parse_variant(variant_name);
   if (!variant) return usage_error("--variant must be hardened, paper-resend or paper-rollback");
   if (id >= robots) return usage_error("--id must be below --robots");

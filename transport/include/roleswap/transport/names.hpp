@@ -27,6 +27,16 @@ std::string team_partition(std::uint16_t team);
 /// Inside the team's space, one partition per receiving robot for messages addressed to that robot
 /// alone (replies, resends): they reach only its process instead of every teammate's.
 std::string robot_partition(std::uint16_t team, std::uint8_t robot);
+/// Protocol samples travel in partitions named after their sender, so that DDS Security's per-robot
+/// grants bind a sample to the certificate of the robot that may publish there (docs/security.md):
+/// a robot's broadcasts go to its sender partition, messages addressed to one teammate alone
+/// (replies, resends) to the direct partition of that pair, which only the receiver subscribes to.
+/// A receiver reads each teammate through its own reader and refuses a sample whose `from` is not
+/// the partition's owner.
+std::string sender_partition(std::uint16_t team, std::uint8_t from);
+std::string direct_partition(std::uint16_t team, std::uint8_t from, std::uint8_t to);
+/// Every direct partition of `from` (a pattern, for permissions.xml grants).
+std::string direct_partition_pattern(std::uint16_t team, std::uint8_t from);
 
 inline constexpr const char* kProtocolTopic = "roleswap_protocol";
 inline constexpr const char* kRoleTopic = "roleswap_roles";
