@@ -20,11 +20,16 @@ target_compile_definitions(transport_in_process_tests PRIVATE
 add_executable(roleswap-test-intruder hmac_intruder.cpp)
 target_link_libraries(roleswap-test-intruder PRIVATE roleswap::transport)
 roleswap_warnings(roleswap-test-intruder)
+add_executable(roleswap-test-impersonator impersonator.cpp)
+target_link_libraries(roleswap-test-impersonator PRIVATE roleswap::transport)
+roleswap_warnings(roleswap-test-impersonator)
 roleswap_add_test(transport_security_tests SOURCES security_tests.cpp LIBS roleswap::transport)
 target_compile_definitions(transport_security_tests PRIVATE
   ROLESWAP_ROBOT_PATH="$<TARGET_FILE:roleswap-robot>"
   ROLESWAP_MONITOR_PATH="$<TARGET_FILE:roleswap-monitor>"
   ROLESWAP_INTRUDER_PATH="$<TARGET_FILE:roleswap-test-intruder>"
+  ROLESWAP_IMPERSONATOR_PATH="$<TARGET_FILE:roleswap-test-impersonator>"
   ROLESWAP_KEYS_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/make-team-keys.sh"
   ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
-add_dependencies(transport_security_tests roleswap-robot roleswap-monitor roleswap-test-intruder)
+add_dependencies(transport_security_tests roleswap-robot roleswap-monitor roleswap-test-intruder
+                 roleswap-test-impersonator)

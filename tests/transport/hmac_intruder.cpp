@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   app.add_option("--per-kind", per_kind, "samples of each kind to publish")->check(CLI::Range(1, 1000));
   app.add_option("--seed", seed);
   app.add_option("--json", json_path);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto rc = parse_command_line(app, argc, argv)) return *rc;
   std::fprintf(stderr, "[intruder] seed %llu\n", static_cast<unsigned long long>(seed));
   SplitMix64 rng(seed);
   const auto team_id = static_cast<std::uint16_t>(team);
@@ -53,17 +53,26 @@ int main(int argc, char** argv) {
 
   dds::Participant participant(static_cast<dds_domainid_t>(domain), loopback_config());
   auto topic = dds::make_topic(participant, roleswap_dds_ProtocolSample_desc, kProtocolTopic);
-  // Listen on the team partition and every robot's direct partition.
-  std::vector<std::string> parts = {team_partition(team_id)};
-  for (RobotId r = 0; r < n; ++r) parts.push_back(robot_partition(team_id, r));
+  // Listen on every robot's sender and direct partitions.
+  std::vector<std::string> parts;
+  for (RobotId s = 0; s < n; ++s) {
+    parts.push_back(sender_partition(team_id, s));
+    for (RobotId r = 0; r < n; ++r)
+      if (r != s) parts.push_back(direct_partition(team_id, s, r));
+  }
   std::vector<const char*> names;
   for (const auto& p : parts) names.push_back(p.c_str());
   dds::Qos sq;
   dds_qset_partition(sq.get(), static_cast<uint32_t>(names.size()), names.data());
   auto subscriber = dds::make_subscriber(participant, sq);
   auto reader = dds::make_reader(subscriber, topic, qos::protocol_reader());
-  auto publisher = dds::make_publisher(participant, dds::Qos().partition(team_partition(team_id)));
-  auto writer = dds::make_writer(publisher, topic, qos::protocol_writer());
+  // Without DDS Security it may publish in any robot's sender partition: one writer per robot, so
+  // that each sample travels where its `from` is expected (the HMAC tags are what it must beat).
+  std::vector<dds::Entity> publishers, writers;
+  for (RobotId s = 0; s < n; ++s) {
+    publishers.push_back(dds::make_publisher(participant, dds::Qos().partition(sender_partition(team_id, s))));
+    writers.push_back(dds::make_writer(publishers.back(), topic, qos::protocol_writer()));
+  }
 
   std::vector<Captured> captured;
   std::size_t early = 0;  // samples captured in the first half: attempts long finished when replayed
@@ -84,8 +93,12 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "[intruder] captured %zu genuine samples\n", captured.size());
   if (captured.empty() || early == 0) return 1;
-  for (int i = 0; i < 200 && dds::publication_matched(writer) < n; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  auto matched = [&] {
+    for (const auto& w : writers)
+      if (dds::publication_matched(w) < static_cast<std::uint32_t>(n - 1)) return false;
+    return true;
+  };
+  for (int i = 0; i < 200 && !matched(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
 
   nlohmann::json sent;
   auto count = [&](const char* kind, std::uint16_t mask) {
@@ -98,7 +111,8 @@ int main(int argc, char** argv) {
     s.auth._length = static_cast<std::uint32_t>(auth.size());
     s.auth._maximum = s.auth._length;
     s.auth._release = false;
-    if (dds_write(writer.get(), &s) >= 0) count(kind, s.to_mask);
+    if (s.from >= n) return;
+    if (dds_write(writers[s.from].get(), &s) >= 0) count(kind, s.to_mask);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));  // paced: best-effort readers keep up
   };
   auto pick = [&]() -> const Captured& { return captured[rng.next() % captured.size()]; };

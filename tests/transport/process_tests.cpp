@@ -248,13 +248,15 @@ TEST_F(ProcessTest, ForgedAndMalformedSamplesAreRejectedAndCounted) {
     dds::Participant p(domain, loopback_config());
     auto topic = dds::make_topic(p, roleswap_dds_ProtocolSample_desc, kProtocolTopic);
     auto roles = dds::make_topic(p, roleswap_dds_RoleAnnouncement_desc, kRoleTopic);
-    auto team_pub = dds::make_publisher(p, dds::Qos().partition(team_partition(1)));
-    auto direct_pub = dds::make_publisher(p, dds::Qos().partition(robot_partition(1, 2)));
+    // Without DDS Security nothing stops it from publishing in robot 1's partitions.
+    auto team_pub = dds::make_publisher(p, dds::Qos().partition(sender_partition(1, 1)));
+    auto direct_pub = dds::make_publisher(p, dds::Qos().partition(direct_partition(1, 1, 2)));
+    auto roles_pub = dds::make_publisher(p, dds::Qos().partition(team_partition(1)));
     auto team_writer = dds::make_writer(team_pub, topic, qos::protocol_writer());
     auto direct_writer = dds::make_writer(direct_pub, topic, qos::protocol_writer());
-    auto role_writer = dds::make_writer(team_pub, roles, qos::role_writer());
+    auto role_writer = dds::make_writer(roles_pub, roles, qos::role_writer());
     const auto deadline = std::chrono::steady_clock::now() + 10s;
-    while ((dds::publication_matched(team_writer) < 4 || dds::publication_matched(direct_writer) < 1 ||
+    while ((dds::publication_matched(team_writer) < 3 || dds::publication_matched(direct_writer) < 1 ||
             dds::publication_matched(role_writer) < 1) &&
            std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(20ms);
@@ -283,6 +285,10 @@ TEST_F(ProcessTest, ForgedAndMalformedSamplesAreRejectedAndCounted) {
         forged([](ProtocolSample& s) { s.attempt_initiator = 13; }),        // bad attempt: unknown initiator
         forged([](ProtocolSample& s) { s.type = 77; }),                     // bad type
         forged([](ProtocolSample& s) { s.version = 9; }),                   // bad version
+        forged([](ProtocolSample& s) {                                      // robot 3's LOCK in robot 1's partition
+          s.from = 3;
+          s.attempt_initiator = 3;
+        }),
         forged([](ProtocolSample& s) {                                      // plan moving the goalie
           s.type = static_cast<std::uint8_t>(MsgType::swap);
           const std::uint8_t plan[4] = {1, 0, 2, 3};
@@ -317,7 +323,7 @@ TEST_F(ProcessTest, ForgedAndMalformedSamplesAreRejectedAndCounted) {
   ASSERT_FALSE(r2.is_null());
   const json& rejected = r2["messages"]["rejected"];
   for (const char* reason : {"wrong-team", "unknown-robot", "role-out-of-range", "inconsistent", "bad-type",
-                             "bad-version", "bad-assignment"})
+                             "bad-version", "bad-assignment", "impersonation"})
     EXPECT_GE(count(rejected, reason), 1u) << reason << " in " << rejected;
   // Nothing forged reached the core: with no swap initiated, the core received nothing at all.
   EXPECT_EQ(r2["messages"]["received"].get<int>(), 0) << r2["messages"];

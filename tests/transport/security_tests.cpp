@@ -254,6 +254,48 @@ TEST_F(SecurityTest, ValidCertificateWithoutAGrantIsNeverMatched) {
   expect_team_unaffected(123, keys, {"--secure", nogrant}, true);
 }
 
+TEST_F(SecurityTest, TeammateCredentialsCannotSpeakForAnotherRobot) {
+  // Robot 1's genuine credentials in the hands of an impersonator claiming to be robot 2, beside
+  // the whole secure team (robot 1 included).
+  const std::string keys = make_keys(1, "keys");
+  const int domain = 125;
+  auto mon = monitor(domain, 7.5, {"--secure", keys});
+  std::vector<ChildProcess> team;
+  for (int id = 0; id < 4; ++id) team.push_back(robot(domain, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
+  ChildProcess imp({ROLESWAP_IMPERSONATOR_PATH, "--domain", std::to_string(domain), "--team", "1", "--robots", "4",
+                    "--as", "1", "--claim", "2", "--count", "20", "--secure", keys, "--json", path("imp.json")},
+                   path("imp.log"));
+  EXPECT_EQ(imp.wait(30s), 0);
+  for (auto& r : team) EXPECT_EQ(r.wait(30s), 0);
+  EXPECT_EQ(mon.wait(30s), 0);
+
+  const json i = report("imp");
+  ASSERT_FALSE(i.is_null());
+  // 1. Access control refuses every writer in robot 2's partitions (its sender partition and its
+  //    direct partitions to 0, 1, 3): robot 1's grant does not cover them.
+  EXPECT_EQ(i["refused"].size(), i["foreign_partitions"].get<std::size_t>()) << i.dump();
+  EXPECT_TRUE(i["created"].empty()) << i.dump();
+  ASSERT_TRUE(i["matched"].get<bool>()) << "the impersonator's own (granted) writers never matched";
+  // 2. What it sent in its own partitions claiming robot 2's id: every sample refused and counted.
+  std::uint64_t committed = 0, refused = 0;
+  for (int id = 0; id < 4; ++id) {
+    const json r = report("r" + std::to_string(id));
+    ASSERT_FALSE(r.is_null());
+    committed += r["swaps"]["committed"].get<std::uint64_t>();
+    const json& rej = r["messages"]["rejected"];
+    const auto sent = i["sent"][static_cast<std::size_t>(id)].get<std::uint64_t>();
+    EXPECT_EQ(count(rej, "impersonation"), sent) << "robot " << id << ": " << rej;
+    for (const auto& [reason, n] : rej.items())
+      EXPECT_EQ(reason, "impersonation") << "unexpected rejection " << reason << ": " << n;
+    refused += count(rej, "impersonation");
+  }
+  EXPECT_EQ(refused, 2u * 2u * 20u);  // robots 0 and 3, a broadcast and a direct sample each, 20 times
+  EXPECT_GE(committed, 4u);
+  const json m = report("monitor");
+  ASSERT_FALSE(m.is_null());
+  EXPECT_EQ(m["conflicts"].get<int>(), 0);
+}
+
 TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples) {
   const std::string keys = make_keys(1, "keys");
   const int domain = 124;

@@ -388,5 +388,10 @@ TEST(Config, LoopbackFileAndBuiltInConfigurationAgree) {
   EXPECT_EQ(compose_config("", {}), built);
   EXPECT_THROW(resolve_config("/nonexistent/cyclone.xml"), std::runtime_error);
   EXPECT_NE(team_partition(1), team_partition(2));
-  EXPECT_EQ(robot_partition(1, 2).rfind(team_partition(1), 0), 0u);
+  EXPECT_EQ(sender_partition(1, 2).rfind(team_partition(1) + ".", 0), 0u);
+  EXPECT_EQ(direct_partition(1, 2, 3).rfind(sender_partition(1, 2) + ".", 0), 0u);
+  EXPECT_NE(sender_partition(1, 1), sender_partition(1, 2));
+  EXPECT_NE(direct_partition(1, 1, 2), direct_partition(1, 2, 1));
+  // The grant pattern of a robot's direct partitions covers them and nobody else's.
+  EXPECT_EQ(direct_partition_pattern(1, 2), sender_partition(1, 2) + ".to.*");
 }

@@ -94,10 +94,13 @@ struct Driver::Impl {
 
   // DDS, parents first (deleted in reverse order).
   dds::Participant participant;
-  dds::Entity publisher, subscriber, protocol_subscriber;
+  dds::Entity publisher, subscriber, sender_publisher;
   std::vector<dds::Entity> direct_publishers, direct_writers;  // [robot]: to that robot alone
+  // [sender]: one reader per teammate, in that teammate's sender and direct partitions, so that a
+  // sample's partition, which DDS Security grants to one robot only, names its sender.
+  std::vector<dds::Entity> protocol_subscribers, protocol_readers;
   dds::Entity protocol_topic_w, protocol_topic_r, role_topic;
-  dds::Entity protocol_writer, protocol_reader, role_writer, role_reader;
+  dds::Entity protocol_writer, role_writer, role_reader;
   std::optional<Coordination> coordination;  // only when publishing positions
   dds::Entity role_condition;
   dds::GuardCondition stop_condition;
@@ -160,25 +163,28 @@ struct Driver::Impl {
     filter.f.sample_arg = &addressed_to;
     filter.arg = reinterpret_cast<void*>(static_cast<std::uintptr_t>(opt.self));
     dds::check(dds_set_topic_filter_extended(protocol_topic_r.get(), &filter), "dds_set_topic_filter_extended");
-    protocol_writer = dds::make_writer(publisher, protocol_topic_w, qos::protocol_writer());
+    sender_publisher = dds::make_publisher(participant, dds::Qos().partition(sender_partition(cfg.team_id, opt.self)));
+    protocol_writer = dds::make_writer(sender_publisher, protocol_topic_w, qos::protocol_writer());
     direct_publishers.resize(cfg.robots);
     direct_writers.resize(cfg.robots);
+    protocol_subscribers.resize(cfg.robots);
+    protocol_readers.resize(cfg.robots);
     for (RobotId r = 0; r < cfg.robots; ++r) {
       if (r == opt.self) continue;
-      direct_publishers[r] = dds::make_publisher(participant, dds::Qos().partition(robot_partition(cfg.team_id, r)));
+      direct_publishers[r] =
+          dds::make_publisher(participant, dds::Qos().partition(direct_partition(cfg.team_id, opt.self, r)));
       direct_writers[r] = dds::make_writer(direct_publishers[r], protocol_topic_w, qos::protocol_writer());
-    }
-    protocol_subscriber = dds::make_subscriber(
-        participant, dds::Qos().partitions(partition, robot_partition(cfg.team_id, opt.self)));
-    {
+      protocol_subscribers[r] = dds::make_subscriber(
+          participant,
+          dds::Qos().partitions(sender_partition(cfg.team_id, r), direct_partition(cfg.team_id, r, opt.self)));
       // Samples are handled on Cyclone's receive thread as they arrive: no hand-over to another
       // thread on the critical path of a swap.
       dds_listener_t* l = dds_create_listener(this);
       dds_lset_data_available(l, &Impl::on_data_available);
       const dds::Qos q = qos::protocol_reader();
-      const dds_entity_t rd = dds_create_reader(protocol_subscriber.get(), protocol_topic_r.get(), q.get(), l);
+      const dds_entity_t rd = dds_create_reader(protocol_subscribers[r].get(), protocol_topic_r.get(), q.get(), l);
       dds_delete_listener(l);
-      protocol_reader = dds::Entity(dds::check(rd, "dds_create_reader"));
+      protocol_readers[r] = dds::Entity(dds::check(rd, "dds_create_reader"));
     }
 
     role_topic = dds::make_topic(participant, roleswap_dds_RoleAnnouncement_desc, kRoleTopic);
@@ -192,15 +198,17 @@ struct Driver::Impl {
     waitset.attach(stop_condition.get(), kTokenStop);
     // Matching changes wake the waitset too: start-up waits on them instead of polling.
     dds::check(dds_set_status_mask(protocol_writer.get(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask");
-    dds::check(dds_set_status_mask(protocol_reader.get(), DDS_SUBSCRIPTION_MATCHED_STATUS),
-               "dds_set_status_mask");
     waitset.attach(protocol_writer.get(), kTokenMatched);
     for (const auto& w : direct_writers)
       if (w) {
         dds::check(dds_set_status_mask(w.get(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask");
         waitset.attach(w.get(), kTokenMatched);
       }
-    waitset.attach(protocol_reader.get(), kTokenMatched);
+    for (const auto& rd : protocol_readers)
+      if (rd) {
+        dds::check(dds_set_status_mask(rd.get(), DDS_SUBSCRIPTION_MATCHED_STATUS), "dds_set_status_mask");
+        waitset.attach(rd.get(), kTokenMatched);
+      }
 
     known = cfg.initial;
     // A restarted node has a new incarnation: record it before anything is sent.
@@ -420,8 +428,15 @@ struct Driver::Impl {
     d->mu.unlock();
   }
 
-  void take_protocol(TimeUs now) { take_protocol(now, protocol_reader.get()); }
+  void take_protocol(TimeUs now) {
+    for (const auto& rd : protocol_readers)
+      if (rd) take_protocol(now, rd.get());
+  }
   void take_protocol(TimeUs now, dds_entity_t reader) {
+    RobotId sender = kNoRobot;  // the teammate whose partitions this reader reads
+    for (RobotId r = 0; r < protocol_readers.size(); ++r)
+      if (protocol_readers[r].get() == reader) sender = r;
+    if (sender == kNoRobot) return;
     for (;;) {
       dds::Taken<ProtocolSample> batch(reader);
       if (batch.size() == 0) return;
@@ -431,6 +446,12 @@ struct Driver::Impl {
                                        : from_sample(batch[i], cfg, opt.self);
         if (!d.ok()) {
           ++stats.rejected[to_string(d.error)];
+          continue;
+        }
+        if (d.message.from != sender) {
+          // Well formed, but sent in another robot's partition: under DDS Security only `sender`
+          // may publish there, so this is a teammate's credential speaking for someone else.
+          ++stats.rejected["impersonation"];
           continue;
         }
         if (opt.team_key) {
@@ -464,10 +485,11 @@ struct Driver::Impl {
     if (ready) return;
     const std::uint32_t peers = cfg.robots - 1u;
     const std::uint16_t others = static_cast<std::uint16_t>(((1u << cfg.robots) - 1u) & ~robot_bit(opt.self));
-    bool matched = dds::publication_matched(protocol_writer) >= peers &&
-                   dds::subscription_matched(protocol_reader) >= 2 * peers && heard == others;
+    bool matched = dds::publication_matched(protocol_writer) >= peers && heard == others;
     for (RobotId r = 0; r < cfg.robots; ++r)
-      if (r != opt.self && dds::publication_matched(direct_writers[r]) < 1) matched = false;
+      if (r != opt.self && (dds::publication_matched(direct_writers[r]) < 1 ||
+                            dds::subscription_matched(protocol_readers[r]) < 2))  // its broadcast and direct writers
+        matched = false;
     if (matched && ready_at_us == kNever) {
       stats.startup_us = now - started_us;
       ready_at_us = now + opt.settle_us;  // let the teammates finish matching us too
@@ -566,9 +588,10 @@ struct Driver::Impl {
       // Matched-status changes must be read to re-arm their trigger.
       uint32_t st = 0;
       dds_take_status(protocol_writer.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
-      dds_take_status(protocol_reader.get(), &st, DDS_SUBSCRIPTION_MATCHED_STATUS);
       for (const auto& w : direct_writers)
         if (w) dds_take_status(w.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
+      for (const auto& rd : protocol_readers)
+        if (rd) dds_take_status(rd.get(), &st, DDS_SUBSCRIPTION_MATCHED_STATUS);
     }
     Hold hold(*this);
     running = false;
@@ -579,7 +602,8 @@ struct Driver::Impl {
 
   ~Impl() {
     // The listener may still be running on Cyclone's thread: stop it before members go.
-    if (protocol_reader) dds_set_listener(protocol_reader.get(), nullptr);
+    for (const auto& rd : protocol_readers)
+      if (rd) dds_set_listener(rd.get(), nullptr);
   }
 };
 

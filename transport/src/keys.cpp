@@ -219,13 +219,22 @@ std::string permissions_xml(std::uint16_t team, int robot, std::uint8_t robots, 
   std::string rules;
   if (robot >= 0) {
     const auto self = static_cast<std::uint8_t>(robot);
-    // Publish on the team partition and the teammates' direct partitions; subscribe to the team
-    // partition and this robot's own direct partition only.
-    rules += "<publish>" + topic_list({"roleswap_*"}) +
-             partition_list({team_partition(team), team_partition(team) + ".robot.*"}) + "</publish>";
-    rules += "<subscribe>" + topic_list({"roleswap_*"}) +
-             partition_list({team_partition(team), robot_partition(team, self)}) + "</subscribe>";
-    (void)robots;
+    // Protocol samples (and the benchmark's pings) only in this robot's own sender and direct
+    // partitions: a teammate's credentials cannot publish where receivers expect this robot.
+    rules += "<publish>" + topic_list({kProtocolTopic, kPingTopic, kPongTopic}) +
+             partition_list({sender_partition(team, self), direct_partition_pattern(team, self)}) + "</publish>";
+    // Role announcements and the Fig. 3 coordination messages on the team partition.
+    rules += "<publish>" + topic_list({kRoleTopic, kPositionTopic, kHaveBallTopic, kGoalieTopic}) +
+             partition_list({team_partition(team)}) + "</publish>";
+    // Subscribe: the team partition, every teammate's broadcasts and what it addresses to this robot
+    // (not what it addresses to other teammates).
+    std::vector<std::string> sub = {team_partition(team)};
+    for (std::uint8_t s = 0; s < robots; ++s) {
+      if (s == self) continue;
+      sub.push_back(sender_partition(team, s));
+      sub.push_back(direct_partition(team, s, self));
+    }
+    rules += "<subscribe>" + topic_list({"roleswap_*"}) + partition_list(sub) + "</subscribe>";
   } else {
     rules += "<subscribe>" + topic_list({"roleswap_*"}) + partition_list({team_partition(team)}) + "</subscribe>";
   }

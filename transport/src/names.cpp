@@ -47,10 +47,6 @@ std::string compose_config(const std::string& base, const std::vector<std::strin
 
 std::string team_partition(std::uint16_t team) { return "roleswap.team." + std::to_string(team); }
 
-std::string robot_partition(std::uint16_t team, std::uint8_t robot) {
-  return team_partition(team) + ".robot." + std::to_string(robot);
-}
-
 std::string sender_partition(std::uint16_t team, std::uint8_t from) {
   return team_partition(team) + ".from." + std::to_string(from);
 }

@@ -24,9 +24,6 @@ std::string compose_config(const std::string& base, const std::vector<std::strin
 
 /// One DDS partition per team: two teams on one domain never match each other's readers.
 std::string team_partition(std::uint16_t team);
-/// Inside the team's space, one partition per receiving robot for messages addressed to that robot
-/// alone (replies, resends): they reach only its process instead of every teammate's.
-std::string robot_partition(std::uint16_t team, std::uint8_t robot);
 /// Protocol samples travel in partitions named after their sender, so that DDS Security's per-robot
 /// grants bind a sample to the certificate of the robot that may publish there (docs/security.md):
 /// a robot's broadcasts go to its sender partition, messages addressed to one teammate alone
