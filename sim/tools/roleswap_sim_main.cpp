@@ -21,6 +21,7 @@
 #include "roleswap/sim/recorder.hpp"
 #ifdef ROLESWAP_SIM_DDS
 #include "roleswap/sim/dds_bus.hpp"
+#include "roleswap/transport/security.hpp"
 #endif
 
 namespace {
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
   int matches = 0, jobs = 1;
   bool dds = false;
   std::uint32_t dds_domain = 0;
+  std::string secure_dir;
   app.add_option("--seconds", seconds, "simulated match length in seconds")->check(CLI::Range(0.0, 36000.0));
   app.add_option("--seed", seed, "match seed (every random stream derives from it); --matches uses seed, seed+1, ...");
   app.add_option("--home", home, "home team (see --list-teams)");
@@ -96,6 +98,9 @@ int main(int argc, char** argv) {
                "DDS mode: the Hammerheads' protocol messages over real Cyclone DDS on loopback (one participant "
                "per robot, the transport's chaos decorator; needs the transport component); not deterministic");
   app.add_option("--dds-domain", dds_domain, "DDS domain id of the DDS mode")->check(CLI::Range(0, 230));
+  app.add_option("--secure", secure_dir,
+                 "DDS mode with DDS Security: team directory made by `roleswap-robot keys --team 1` (the "
+                 "participants run as DIR/sim), added to the loopback configuration");
   auto options = std::make_shared<HammerheadsOptions>();
   TeamRegistry& registry = TeamRegistry::instance();
   register_hammerheads_teams(registry, options);
@@ -165,6 +170,7 @@ int main(int argc, char** argv) {
     o.monitor.stop_on_breach = stop_on_breach == "on" || (stop_on_breach == "auto" && o.variant == roleswap::Variant::hardened);
     o.monitor.lock_bound_us = static_cast<roleswap::TimeUs>(lock_bound * 1e6);
     if (inject_at >= 0) o.inject_double_role_at = static_cast<roleswap::TimeUs>(inject_at * 1e6);
+    if (!secure_dir.empty() && !dds) return bad_argument("--secure needs --dds");
     if (dds) {
 #ifdef ROLESWAP_SIM_DDS
       if (matches > 0) return bad_argument("--dds plays one match (DDS participants are not forked)");
@@ -177,9 +183,16 @@ int main(int argc, char** argv) {
       co.reorder = fc.reorder ? 0.1 : 0.0;
       co.delay_min_us = fc.min_delay_us;
       co.delay_max_us = fc.min_delay_us + 2 * fc.mean_extra_delay_us + fc.jitter_us;
-      o.wrap_bus = [co, dds_domain](const roleswap::TeamConfig& cfg, std::unique_ptr<MessageBus> inner,
-                                    std::uint64_t team_seed) -> std::unique_ptr<MessageBus> {
-        return std::make_unique<DdsBus>(cfg, std::move(inner), co, team_seed, dds_domain);
+      if (!secure_dir.empty()) {
+        try {  // every credential present, before anything starts
+          (void)roleswap::transport::security_config(secure_dir, roleswap::transport::kSimIdentity);
+        } catch (const std::exception& e) {
+          return bad_argument(std::string("--secure: ") + e.what());
+        }
+      }
+      o.wrap_bus = [co, dds_domain, secure_dir](const roleswap::TeamConfig& cfg, std::unique_ptr<MessageBus> inner,
+                                                std::uint64_t team_seed) -> std::unique_ptr<MessageBus> {
+        return std::make_unique<DdsBus>(cfg, std::move(inner), co, team_seed, dds_domain, secure_dir);
       };
 #else
       return bad_argument("--dds needs the transport component (configure with -DROLESWAP_BUILD_TRANSPORT=ON)");

@@ -14,7 +14,9 @@ roleswap_add_test(sim_chaos_tests SOURCES chaos_tests.cpp LIBS roleswap::sim_tea
 target_compile_definitions(sim_chaos_tests PRIVATE ROLESWAP_SIM_CLI="$<TARGET_FILE:roleswap-sim>")
 add_dependencies(sim_chaos_tests roleswap-sim)
 if(TARGET roleswap::transport)
-  target_compile_definitions(sim_chaos_tests PRIVATE ROLESWAP_SIM_DDS=1)
+  target_compile_definitions(sim_chaos_tests PRIVATE ROLESWAP_SIM_DDS=1
+                             ROLESWAP_ROBOT_PATH="$<TARGET_FILE:roleswap-robot>")
+  add_dependencies(sim_chaos_tests roleswap-robot)  # `roleswap-robot keys` makes the test's credentials
 endif()
 
 # The experiment suite at its smallest scale (2 matches of 5 s per cell): the tables and plots of

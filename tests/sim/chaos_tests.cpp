@@ -334,6 +334,30 @@ TEST(Dds, ProtocolOverRealDdsCommitsSwapsWithoutABreach) {
   EXPECT_EQ(p["decode_rejected"], 0);
   EXPECT_EQ(run_cli("--home hammerheads --seconds 1 --dds --matches 2"), 2);
 }
+
+// The DDS mode with DDS Security: each robot's participant runs with its own identity and grant
+// (made by `roleswap-robot keys`), on the loopback configuration.
+TEST(Dds, SecureDdsModeCommitsSwapsWithoutABreach) {
+  const auto keys = scratch() / "dds-keys";
+  std::filesystem::remove_all(keys);
+  ASSERT_EQ(std::system((std::string("'") + ROLESWAP_ROBOT_PATH + "' keys --team 1 --robots 4 --out '" +
+                         keys.string() + "' >/dev/null").c_str()),
+            0);
+  const auto out = scratch() / "dds-secure.json";
+  ASSERT_EQ(run_cli("--home hammerheads --away chase --seconds 60 --seed 3 --chaos none --policy utility --dds "
+                    "--dds-domain 126 --secure " + keys.string() + " --json " + out.string()),
+            0);
+  std::ifstream in(out);
+  const auto r = nlohmann::json::parse(in);
+  EXPECT_GT(r["teams"]["home"]["swaps"]["committed"].get<int>(), 0);
+  EXPECT_EQ(r["breaches"], 0);
+  const auto& p = r["hammerheads"]["home"]["protocol"];
+  EXPECT_GT(p["received"].get<int>(), 0);
+  EXPECT_EQ(p["decode_rejected"], 0);
+  EXPECT_EQ(run_cli("--home hammerheads --seconds 1 --dds --secure " + (scratch() / "nowhere").string()), 2);
+  EXPECT_EQ(run_cli("--home hammerheads --seconds 1 --secure " + keys.string()), 2);  // needs --dds
+  std::filesystem::remove_all(keys);
+}
 }  // namespace
 }  // namespace roleswap::sim
 #endif

@@ -25,6 +25,7 @@
 
 #include "roleswap/transport/cli.hpp"
 #include "roleswap/transport/names.hpp"
+#include "roleswap/transport/security.hpp"
 
 namespace roleswap::transport {
 
@@ -176,10 +177,22 @@ std::string topic_list(const std::vector<std::string>& names) {
 
 }  // namespace
 
+namespace {
+std::string common_name(std::uint16_t team, int robot) {
+  const std::string t = "roleswap team " + std::to_string(team);
+  if (robot == kMonitor) return t + " monitor";
+  if (robot == kSimulator) return t + " simulator";
+  return t + " robot " + std::to_string(robot);
+}
+std::string identity_dir(int robot) {
+  if (robot == kMonitor) return "monitor";
+  if (robot == kSimulator) return kSimIdentity;
+  return robot_identity(static_cast<RobotId>(robot));
+}
+}  // namespace
+
 std::string subject_name(std::uint16_t team, int robot) {
-  const std::string t = std::to_string(team);
-  const std::string cn = robot < 0 ? "roleswap team " + t + " monitor" : "roleswap team " + t + " robot " + std::to_string(robot);
-  return "CN=" + cn + ",OU=team " + t + ",O=roleswap";
+  return "CN=" + common_name(team, robot) + ",OU=team " + std::to_string(team) + ",O=roleswap";
 }
 
 std::string governance_xml() {
@@ -215,7 +228,7 @@ std::string governance_xml() {
 
 std::string permissions_xml(std::uint16_t team, int robot, std::uint8_t robots, const std::string& not_before,
                             const std::string& not_after) {
-  const std::string name = robot < 0 ? "monitor" : "robot" + std::to_string(robot);
+  const std::string name = identity_dir(robot);
   std::string rules;
   if (robot >= 0) {
     const auto self = static_cast<std::uint8_t>(robot);
@@ -235,6 +248,13 @@ std::string permissions_xml(std::uint16_t team, int robot, std::uint8_t robots, 
       sub.push_back(direct_partition(team, s, self));
     }
     rules += "<subscribe>" + topic_list({"roleswap_*"}) + partition_list(sub) + "</subscribe>";
+  } else if (robot == kSimulator) {
+    // The simulator hosts every robot's participant in one process: every sender partition.
+    const std::string all = team_partition(team) + ".from.*";
+    rules += "<publish>" + topic_list({kProtocolTopic, kPingTopic, kPongTopic}) + partition_list({all}) + "</publish>";
+    rules += "<publish>" + topic_list({kRoleTopic, kPositionTopic, kHaveBallTopic, kGoalieTopic}) +
+             partition_list({team_partition(team)}) + "</publish>";
+    rules += "<subscribe>" + topic_list({"roleswap_*"}) + partition_list({team_partition(team), all}) + "</subscribe>";
   } else {
     rules += "<subscribe>" + topic_list({"roleswap_*"}) + partition_list({team_partition(team)}) + "</subscribe>";
   }
@@ -293,12 +313,10 @@ void make_team_keys(const TeamKeysOptions& o) {
   const std::string not_before = iso_utc(now - 86400);
   const std::string not_after = iso_utc(now + 86400L * o.days);
   auto identity = [&](int robot) {
-    const std::filesystem::path d = o.out / (robot < 0 ? std::string("monitor") : "robot" + std::to_string(robot));
+    const std::filesystem::path d = o.out / identity_dir(robot);
     std::filesystem::create_directories(d);
     auto key = new_p256_key();
-    const std::string t = std::to_string(o.team);
-    auto name = make_name(o.team, robot < 0 ? "roleswap team " + t + " monitor"
-                                            : "roleswap team " + t + " robot " + std::to_string(robot));
+    auto name = make_name(o.team, common_name(o.team, robot));
     auto cert = make_cert(key.get(), name.get(), identity_ca.cert.get(), identity_ca.key.get(), o.days, false);
     write_key(d / "key.pem", key.get());
     write_cert(d / "cert.pem", cert.get());
@@ -307,7 +325,8 @@ void make_team_keys(const TeamKeysOptions& o) {
     write_signed(d / "permissions.p7s", perm, permissions_ca.cert.get(), permissions_ca.key.get());
   };
   for (int r = 0; r < o.robots; ++r) identity(r);
-  identity(-1);
+  identity(kMonitor);
+  identity(kSimulator);
 
   unsigned char team_key[32];
   must(RAND_bytes(team_key, sizeof team_key), "RAND_bytes");

@@ -23,10 +23,12 @@ struct DdsBusStats {
 
 class DdsBus final : public MessageBus {
  public:
-  /// Creates `cfg.robots` participants on `domain` with the loopback configuration. Throws
-  /// std::runtime_error (dds::Error) when DDS refuses.
+  /// Creates `cfg.robots` participants on `domain` with the loopback configuration; with
+  /// `secure_dir` (a team directory made by `roleswap-robot keys`) DDS Security is added to it, every
+  /// participant running as DIR/sim (one identity per process: see security.hpp). Throws std::runtime_error (dds::Error) when
+  /// DDS refuses or a credential file is missing.
   DdsBus(const TeamConfig& cfg, std::unique_ptr<MessageBus> inner, const transport::ChaosOptions& chaos,
-         std::uint64_t seed, std::uint32_t domain);
+         std::uint64_t seed, std::uint32_t domain, const std::string& secure_dir = "");
   ~DdsBus() override;
   void send(const Message& message, TimeUs now) override;
   void receive(RobotId robot, TimeUs now, std::vector<Message>& inbox) override;

@@ -82,6 +82,12 @@ class Qos {
     dds_qset_history(q_, DDS_HISTORY_KEEP_LAST, depth);
     return *this;
   }
+  /// Automatic liveliness: DDS asserts it for the writer as long as its participant runs; a reader
+  /// sees the writer "not alive" once `lease` passes without it (a crashed or hung process).
+  Qos& liveliness_automatic(dds_duration_t lease) {
+    dds_qset_liveliness(q_, DDS_LIVELINESS_AUTOMATIC, lease);
+    return *this;
+  }
   Qos& transient_local() {
     dds_qset_durability(q_, DDS_DURABILITY_TRANSIENT_LOCAL);
     return *this;

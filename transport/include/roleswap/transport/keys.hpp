@@ -30,18 +30,23 @@ class KeysUsageError : public std::invalid_argument {
 ///   governance.xml, governance.p7s               the domain rules, S/MIME-signed by the permissions CA
 ///   robot<R>/{cert.pem,key.pem,permissions.xml,permissions.p7s}   one identity and grant per robot
 ///   monitor/{cert.pem,key.pem,permissions.xml,permissions.p7s}    a subscribe-only identity
+///   sim/{...}                                    the simulator's DDS mode (every sender partition)
 ///   team.key                                     32 random bytes (HMAC mode, --team-key)
 /// Private keys and team.key are created 0600. Throws KeysUsageError for bad options and
 /// std::runtime_error (with OpenSSL's reason) for anything else.
 void make_team_keys(const TeamKeysOptions& o);
 
-/// The grant of robot `r` (or of the monitor when `r` is negative) as permissions.xml text, valid
-/// between the two ISO-8601 UTC times. Exposed for the tests.
+/// Identities besides the robots' (robot ids are 0..15).
+inline constexpr int kMonitor = -1;    ///< DIR/monitor: subscribes to the team partition only
+inline constexpr int kSimulator = -2;  ///< DIR/sim: the simulator's DDS mode, every sender partition
+
+/// The grant of robot `r` (or kMonitor, kSimulator) as permissions.xml text, valid between the two
+/// ISO-8601 UTC times. Exposed for the tests.
 std::string permissions_xml(std::uint16_t team, int robot, std::uint8_t robots, const std::string& not_before,
                             const std::string& not_after);
 /// The team's governance.xml text.
 std::string governance_xml();
-/// The certificate subject of robot `r` (monitor when negative), as permissions.xml names it.
+/// The certificate subject of robot `r` (or kMonitor, kSimulator), as permissions.xml names it.
 std::string subject_name(std::uint16_t team, int robot);
 
 /// `roleswap-robot keys --team T --robots N --out DIR [--days D] [--force]`: returns the exit code

@@ -26,6 +26,11 @@ std::string robot_identity(RobotId r);
 /// Throws std::runtime_error naming the first missing file.
 std::string security_config(const std::filesystem::path& team_dir, const std::string& identity);
 
+/// The identity of the simulator's DDS mode ("sim"): one process hosts every robot's participant,
+/// and Cyclone 0.10's access control holds one permissions document per process, so they share an
+/// identity whose grant covers every robot's sender partitions (docs/security.md).
+inline constexpr const char* kSimIdentity = "sim";
+
 /// Reads a team key: a file of exactly 32 bytes. Throws std::runtime_error otherwise.
 TeamKey load_team_key(const std::filesystem::path& path);
 
