@@ -206,7 +206,8 @@ struct Driver::Impl {
       }
     for (const auto& rd : protocol_readers)
       if (rd) {
-        dds::check(dds_set_status_mask(rd.get(), DDS_SUBSCRIPTION_MATCHED_STATUS), "dds_set_status_mask");
+        dds::check(dds_set_status_mask(rd.get(), DDS_SUBSCRIPTION_MATCHED_STATUS | DDS_LIVELINESS_CHANGED_STATUS),
+                   "dds_set_status_mask");
         waitset.attach(rd.get(), kTokenMatched);
       }
 
@@ -509,6 +510,34 @@ struct Driver::Impl {
     }
   }
 
+  // A teammate is lost when both its protocol writers (broadcast and direct to us) are still
+  // matched but not alive: it crashed or hangs. A clean exit deletes them one after the other
+  // instead (alive 1 / not alive 1, then 0 / 1, then 0 / 0), which never shows two not alive.
+  // Back when one is alive again; gone (no event) when none is matched any more.
+  void check_liveliness() {
+    Hold hold(*this);
+    for (RobotId r = 0; r < protocol_readers.size(); ++r) {
+      if (!protocol_readers[r]) continue;
+      dds_liveliness_changed_status_t st{};
+      if (dds_get_liveliness_changed_status(protocol_readers[r].get(), &st) < 0) continue;  // also re-arms it
+      const bool lost = st.alive_count == 0 && st.not_alive_count >= 2;
+      const bool was = (stats.lost_mask & robot_bit(r)) != 0;
+      if (lost && !was) {
+        stats.lost_mask = static_cast<std::uint16_t>(stats.lost_mask | robot_bit(r));
+        stats.ever_lost_mask = static_cast<std::uint16_t>(stats.ever_lost_mask | robot_bit(r));
+        ++stats.teammates_lost;
+        log("teammate " + std::to_string(r) + " lost (no liveliness for " +
+            std::to_string(qos::kLivelinessLease / 1'000'000) + " ms)");
+      } else if (!lost && was && st.alive_count > 0) {
+        stats.lost_mask = static_cast<std::uint16_t>(stats.lost_mask & ~robot_bit(r));
+        ++stats.teammates_back;
+        log("teammate " + std::to_string(r) + " alive again");
+      } else if (was && st.alive_count == 0 && st.not_alive_count == 0) {
+        stats.lost_mask = static_cast<std::uint16_t>(stats.lost_mask & ~robot_bit(r));  // its writers are gone
+      }
+    }
+  }
+
   void maybe_initiate(TimeUs now) {
     if (now < next_initiate_us) return;
     if (now >= initiate_until_us) {
@@ -583,7 +612,7 @@ struct Driver::Impl {
       }
       const TimeUs now = monotonic_us();
       const dds_duration_t timeout = wake == kNever ? DDS_INFINITY : std::max<TimeUs>(0, wake - now) * 1000;
-      if (timeout > 0) waitset.wait(timeout);
+      const int triggered = timeout > 0 ? waitset.wait(timeout) : 1;
       dds_set_guardcondition(wake_condition.get(), false);
       // Matched-status changes must be read to re-arm their trigger.
       uint32_t st = 0;
@@ -592,6 +621,7 @@ struct Driver::Impl {
         if (w) dds_take_status(w.get(), &st, DDS_PUBLICATION_MATCHED_STATUS);
       for (const auto& rd : protocol_readers)
         if (rd) dds_take_status(rd.get(), &st, DDS_SUBSCRIPTION_MATCHED_STATUS);
+      if (triggered > 0) check_liveliness();  // a status may have changed (not on a timer expiry)
     }
     Hold hold(*this);
     running = false;
@@ -645,6 +675,15 @@ nlohmann::json Driver::report() const {
                 {"delayed", c.delayed}};
   j["swap_latency_us"] = {{"median", p.median}, {"p99", p.p99}, {"max", p.max}, {"count", p.count}};
   j["phases"] = d.cfg.variant == Variant::hardened ? 3 : 2;
+  const auto ids = [&](std::uint16_t mask) {
+    std::vector<int> v;
+    for (RobotId r = 0; r < d.cfg.robots; ++r)
+      if (mask & robot_bit(r)) v.push_back(r);
+    return v;
+  };
+  j["liveliness"] = {{"lease_ms", qos::kLivelinessLease / 1'000'000}, {"lost_events", s.teammates_lost},
+                     {"back_events", s.teammates_back}, {"lost_now", ids(s.lost_mask)},
+                     {"ever_lost", ids(s.ever_lost_mask)}};
   j["role_changes"] = s.role_changes;
   j["announcements"] = s.announcements;
   j["persists"] = s.persists;

@@ -60,6 +60,11 @@ struct DriverStats {
   ReasonCounts rejected;              ///< samples refused by the transport, by reason (never seen by the core)
   ReasonCounts refused;               ///< messages the core refused, by reason
   std::uint64_t role_changes = 0, announcements = 0, persists = 0;
+  // Liveliness (qos::kLivelinessLease): teammates whose protocol writers stopped being alive
+  // while still matched (a crash or hang, not a clean exit), and came back.
+  std::uint64_t teammates_lost = 0, teammates_back = 0;
+  std::uint16_t lost_mask = 0;        ///< teammates not alive now
+  std::uint16_t ever_lost_mask = 0;   ///< teammates seen not alive at some point
   std::vector<TimeUs> latencies_us;   ///< initiate -> every robot holds its new role, as seen here
   TimeUs startup_us = -1;             ///< until every teammate was matched (-1: timed out)
   double cpu_at_ready = 0;            ///< process CPU seconds when start-up ended

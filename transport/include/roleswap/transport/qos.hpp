@@ -5,18 +5,24 @@
 
 namespace roleswap::transport::qos {
 
+/// Liveliness of protocol writers: automatic, 1 s lease. A teammate whose process died or hung is
+/// seen "not alive" about a second later (the default participant lease would take ten), and a
+/// robot logs and reports it (docs/transport.md, "Liveliness"). Short enough to matter on a
+/// RoboCup field, long enough not to flag a robot whose process is only descheduled for a while.
+inline constexpr dds_duration_t kLivelinessLease = DDS_MSECS(1000);
+
 /// Protocol: best-effort. The protocol already recovers from loss with its own timeouts and
 /// resends; DDS reliability would add head-of-line blocking (a lost sample holds back every later
 /// sample of the writer, for every receiver) and retransmit messages the protocol has moved past.
 /// Keep-last: a robot takes everything on each wake-up; the depth absorbs a burst of replies.
 inline dds::Qos protocol_writer() {
   dds::Qos q;
-  q.best_effort().volatile_().keep_last(1).ignore_own_participant();
+  q.best_effort().volatile_().keep_last(1).ignore_own_participant().liveliness_automatic(kLivelinessLease);
   return q;
 }
 inline dds::Qos protocol_reader() {
   dds::Qos q;
-  q.best_effort().volatile_().keep_last(64).ignore_own_participant();
+  q.best_effort().volatile_().keep_last(64).ignore_own_participant().liveliness_automatic(kLivelinessLease);
   return q;
 }
 
