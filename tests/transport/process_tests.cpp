@@ -19,6 +19,7 @@
 #include "roleswap/transport/names.hpp"
 #include "roleswap/transport/process.hpp"
 #include "roleswap/transport/qos.hpp"
+#include "process_fixture.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -27,26 +28,9 @@ using nlohmann::json;
 
 namespace {
 
-class ProcessTest : public ::testing::Test {
+class ProcessTest : public roleswap::transport::testing::ProcessFixture {
  protected:
-  void SetUp() override {
-    // Second safety net: anything reading the environment gets the loopback configuration too.
-    setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 1);
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("roleswap-transport-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure()) {
-      std::filesystem::remove_all(dir_);
-    } else {
-      std::fprintf(stderr, "logs and reports kept in %s\n", dir_.c_str());
-    }
-  }
-
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  ProcessTest() : ProcessFixture("roleswap-transport") {}
 
   ChildProcess robot(int domain, int team, int id, std::vector<std::string> extra, const std::string& tag = "") {
     const std::string name = "t" + std::to_string(team) + "r" + std::to_string(id) + tag;
@@ -54,21 +38,13 @@ class ProcessTest : public ::testing::Test {
                                      std::to_string(team), "--id", std::to_string(id), "--robots", "4",
                                      "--json", path(name + ".json")};
     args.insert(args.end(), extra.begin(), extra.end());
-    return ChildProcess(args, path(name + ".log"));
+    return spawn(args, name);
   }
   ChildProcess monitor(int domain, int team, double seconds) {
     const std::string name = "monitor" + std::to_string(team);
-    return ChildProcess({ROLESWAP_MONITOR_PATH, "--domain", std::to_string(domain), "--team", std::to_string(team),
-                         "--robots", "4", "--seconds", std::to_string(seconds), "--json", path(name + ".json")},
-                        path(name + ".log"));
-  }
-  json report(const std::string& name) const {
-    std::ifstream in(path(name + ".json"));
-    if (!in) return nullptr;
-    return json::parse(in, nullptr, false);
-  }
-  static std::uint64_t count(const json& reasons, const std::string& reason) {
-    return reasons.contains(reason) ? reasons[reason].get<std::uint64_t>() : 0;
+    return spawn({ROLESWAP_MONITOR_PATH, "--domain", std::to_string(domain), "--team", std::to_string(team),
+                  "--robots", "4", "--seconds", std::to_string(seconds), "--json", path(name + ".json")},
+                 name);
   }
   // Roles in the robots' final reports: never two robots with one role.
   static std::vector<int> final_roles(const std::vector<json>& reports) {
@@ -84,8 +60,6 @@ class ProcessTest : public ::testing::Test {
       }
     }
   }
-
-  std::filesystem::path dir_;
 };
 
 std::vector<std::string> initiating(int id, const std::vector<std::string>& more = {}) {
@@ -204,6 +178,28 @@ TEST_F(ProcessTest, KilledRobotRestartsFromItsStateAndTheTeamRepairs) {
   const json m = report("monitor1");
   ASSERT_FALSE(m.is_null());
   EXPECT_EQ(m["conflicts"].get<int>(), 0) << m["details"];
+}
+
+TEST_F(ProcessTest, LivelinessReportsACrashedTeammateButNotOneThatLeft) {
+  // Robot 3 crashes (SIGKILL: its writers stay matched until the participant lease, 10 s, but stop
+  // being alive after the 1 s liveliness lease); robot 2 leaves cleanly. Robots 0 and 1 run on.
+  const int domain = 127;
+  std::vector<ChildProcess> robots;
+  for (int id = 0; id < 4; ++id)
+    robots.push_back(robot(domain, 1, id, {"--seconds", id == 2 ? "2.5" : id == 3 ? "60" : "5.5"}));
+  std::this_thread::sleep_for(1500ms);
+  robots[3].signal(SIGKILL);
+  EXPECT_EQ(robots[3].wait(5s), -1);
+  for (int id : {0, 1, 2}) EXPECT_EQ(robots[id].wait(30s), 0);
+  for (int id : {0, 1}) {
+    const json r = report("t1r" + std::to_string(id));
+    ASSERT_FALSE(r.is_null());
+    const json& l = r["liveliness"];
+    EXPECT_EQ(l["ever_lost"], json::array({3})) << l;  // the crash, and only the crash
+    EXPECT_EQ(l["lost_now"], json::array({3})) << l;
+    EXPECT_EQ(l["lost_events"].get<int>(), 1) << l;
+    EXPECT_FALSE(r["startup_ms"].is_null());
+  }
 }
 
 TEST_F(ProcessTest, ForeignTeamOnTheSameDomainIsNotHeard) {

@@ -17,6 +17,7 @@
 #include "roleswap/transport/process.hpp"
 #include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
+#include "process_fixture.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -25,21 +26,9 @@ using nlohmann::json;
 
 namespace {
 
-class SecurityTest : public ::testing::Test {
+class SecurityTest : public roleswap::transport::testing::ProcessFixture {
  protected:
-  void SetUp() override {
-    setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 1);
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("roleswap-security-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure()) std::filesystem::remove_all(dir_);
-    else std::fprintf(stderr, "logs and reports kept in %s\n", dir_.c_str());
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  SecurityTest() : ProcessFixture("roleswap-security") {}
 
   std::string make_keys(int team, const std::string& name) {
     const std::string out = path(name);
@@ -53,22 +42,14 @@ class SecurityTest : public ::testing::Test {
     std::vector<std::string> args = {ROLESWAP_ROBOT_PATH, "--domain", std::to_string(domain), "--team", "1",
                                      "--id", std::to_string(id), "--robots", "4", "--json", path(name + ".json")};
     args.insert(args.end(), extra.begin(), extra.end());
-    return ChildProcess(args, path(name + ".log"));
+    return spawn(args, name);
   }
   ChildProcess monitor(int domain, double seconds, std::vector<std::string> extra) {
     std::vector<std::string> args = {ROLESWAP_MONITOR_PATH, "--domain", std::to_string(domain), "--team", "1",
                                      "--robots", "4", "--seconds", std::to_string(seconds), "--json",
                                      path("monitor.json")};
     args.insert(args.end(), extra.begin(), extra.end());
-    return ChildProcess(args, path("monitor.log"));
-  }
-  json report(const std::string& name) const {
-    std::ifstream in(path(name + ".json"));
-    if (!in) return nullptr;
-    return json::parse(in, nullptr, false);
-  }
-  static std::uint64_t count(const json& reasons, const std::string& reason) {
-    return reasons.contains(reason) ? reasons[reason].get<std::uint64_t>() : 0;
+    return spawn(args, "monitor");
   }
   static std::vector<std::string> team_args(int id, std::vector<std::string> more) {
     std::vector<std::string> a = {"--initiate-every", std::to_string(150 + 23 * id), "--seconds", "6",
@@ -119,8 +100,6 @@ class SecurityTest : public ::testing::Test {
     EXPECT_EQ(o["messages"]["received"].get<int>(), 0) << "the outsider received team traffic";
     EXPECT_EQ(o["swaps"]["committed"].get<int>(), 0);
   }
-
-  std::filesystem::path dir_;
 };
 
 }  // namespace
