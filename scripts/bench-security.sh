@@ -1,7 +1,8 @@
 #!/bin/sh
 # bench-security.sh: what team-only communication costs, measured side by side in one run on
 # loopback: a plain team of 4, the same team in HMAC mode (--team-key) and with DDS Security
-# (--secure). Robot 0 initiates SWAPS swaps back to back; reported per mode: start-up (until every
+# (--secure, credentials from `roleswap-robot keys`). Robot 0 initiates SWAPS swaps back to back;
+# reported per mode: start-up (until every
 # teammate was matched, slowest robot) and robot 0's swap latency (initiate -> all hold new roles).
 #
 #   scripts/bench-security.sh BUILD_DIR [SWAPS] [DOMAIN]      (domain ids DOMAIN..DOMAIN+2, default 130)
