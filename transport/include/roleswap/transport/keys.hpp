@@ -1,6 +1,6 @@
 // `roleswap-robot keys`: every credential a team needs for DDS Security and for the HMAC mode,
 // made with OpenSSL's C API (docs/security.md, "Making keys"). The same artefacts as
-// scripts/make-team-keys.sh, so that nobody writes certificates by hand.
+// the shell script of the previous version (now a wrapper), so that nobody writes certificates by hand.
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // Team-only communication (docs/security.md): the DDS Security configuration of a robot or monitor
-// made by scripts/make-team-keys.sh, and the HMAC mode for teams that cannot run DDS Security, in
+// made by `roleswap-robot keys` (keys.hpp), and the HMAC mode for teams that cannot run DDS Security, in
 // which every protocol sample carries HMAC-SHA-256 tags (roleswap/auth.hpp) in its `auth` field.
 #pragma once
 
