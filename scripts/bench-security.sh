@@ -1,7 +1,8 @@
 #!/bin/sh
 # bench-security.sh: what team-only communication costs, measured side by side in one run on
 # loopback: a plain team of 4, the same team in HMAC mode (--team-key) and with DDS Security
-# (--secure). Robot 0 initiates SWAPS swaps back to back; reported per mode: start-up (until every
+# (--secure, credentials from `roleswap-robot keys`). Robot 0 initiates SWAPS swaps back to back;
+# reported per mode: start-up (until every
 # teammate was matched, slowest robot) and robot 0's swap latency (initiate -> all hold new roles).
 #
 #   scripts/bench-security.sh BUILD_DIR [SWAPS] [DOMAIN]      (domain ids DOMAIN..DOMAIN+2, default 130)
@@ -11,7 +12,7 @@ swaps=${2:-200}
 domain=${3:-130}
 robot="$build/transport/roleswap-robot"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-"$(dirname "$0")/make-team-keys.sh" --team 1 --robots 4 --out "$work/keys" >/dev/null
+"$build/transport/roleswap-robot" keys --team 1 --robots 4 --out "$work/keys" >/dev/null
 run() {  # run MODE DOMAIN ARGS...
   mode=$1; dom=$2; shift 2
   pids=""

@@ -17,6 +17,7 @@
 #include "roleswap/transport/process.hpp"
 #include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
+#include "process_fixture.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -25,25 +26,13 @@ using nlohmann::json;
 
 namespace {
 
-class SecurityTest : public ::testing::Test {
+class SecurityTest : public roleswap::transport::testing::ProcessFixture {
  protected:
-  void SetUp() override {
-    setenv("CYCLONEDDS_URI", "file://" ROLESWAP_LOOPBACK_XML, 1);
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("roleswap-security-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure()) std::filesystem::remove_all(dir_);
-    else std::fprintf(stderr, "logs and reports kept in %s\n", dir_.c_str());
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  SecurityTest() : ProcessFixture("roleswap-security") {}
 
   std::string make_keys(int team, const std::string& name) {
     const std::string out = path(name);
-    const std::string cmd = std::string("sh '") + ROLESWAP_KEYS_SCRIPT + "' --team " + std::to_string(team) +
+    const std::string cmd = std::string("'") + ROLESWAP_ROBOT_PATH + "' keys --team " + std::to_string(team) +
                             " --robots 4 --out '" + out + "' >/dev/null";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     return out;
@@ -53,22 +42,14 @@ class SecurityTest : public ::testing::Test {
     std::vector<std::string> args = {ROLESWAP_ROBOT_PATH, "--domain", std::to_string(domain), "--team", "1",
                                      "--id", std::to_string(id), "--robots", "4", "--json", path(name + ".json")};
     args.insert(args.end(), extra.begin(), extra.end());
-    return ChildProcess(args, path(name + ".log"));
+    return spawn(args, name);
   }
   ChildProcess monitor(int domain, double seconds, std::vector<std::string> extra) {
     std::vector<std::string> args = {ROLESWAP_MONITOR_PATH, "--domain", std::to_string(domain), "--team", "1",
                                      "--robots", "4", "--seconds", std::to_string(seconds), "--json",
                                      path("monitor.json")};
     args.insert(args.end(), extra.begin(), extra.end());
-    return ChildProcess(args, path("monitor.log"));
-  }
-  json report(const std::string& name) const {
-    std::ifstream in(path(name + ".json"));
-    if (!in) return nullptr;
-    return json::parse(in, nullptr, false);
-  }
-  static std::uint64_t count(const json& reasons, const std::string& reason) {
-    return reasons.contains(reason) ? reasons[reason].get<std::uint64_t>() : 0;
+    return spawn(args, "monitor");
   }
   static std::vector<std::string> team_args(int id, std::vector<std::string> more) {
     std::vector<std::string> a = {"--initiate-every", std::to_string(150 + 23 * id), "--seconds", "6",
@@ -119,8 +100,6 @@ class SecurityTest : public ::testing::Test {
     EXPECT_EQ(o["messages"]["received"].get<int>(), 0) << "the outsider received team traffic";
     EXPECT_EQ(o["swaps"]["committed"].get<int>(), 0);
   }
-
-  std::filesystem::path dir_;
 };
 
 }  // namespace
@@ -133,6 +112,7 @@ TEST_F(SecurityTest, ConfigurationNamesEveryFileAndMissingFilesAreReported) {
                            "dds_security_crypto"})
     EXPECT_NE(xml.find(part), std::string::npos) << part;
   EXPECT_THROW(security_config(keys, "robot9"), std::runtime_error);
+  EXPECT_NO_THROW(security_config(keys, "monitor"));
   EXPECT_THROW(load_team_key(keys + "/governance.p7s"), std::runtime_error);
   EXPECT_NO_THROW(load_team_key(keys + "/team.key"));
   // The governance document asks for what docs/security.md promises.
@@ -144,6 +124,67 @@ TEST_F(SecurityTest, ConfigurationNamesEveryFileAndMissingFilesAreReported) {
   // A bad --secure directory is a clear usage error, before DDS starts.
   ChildProcess bad({ROLESWAP_ROBOT_PATH, "--id", "0", "--secure", path("nowhere")}, path("bad.log"));
   EXPECT_EQ(bad.wait(10s), 2);
+}
+
+TEST_F(SecurityTest, KeysSubcommandMakesVerifiableCredentialsAndRefusesBadArguments) {
+  const std::string keys = make_keys(7, "keys");
+  namespace fs = std::filesystem;
+  // Every certificate chains to the identity CA, every document verifies against the permissions CA
+  // (the checks Cyclone's plugins make), with the subjects the grants name.
+  for (const std::string who : {"robot0", "robot1", "robot2", "robot3", "monitor"}) {
+    const std::string d = keys + "/" + who;
+    const std::string verify = "openssl verify -CAfile '" + keys + "/identity_ca.pem' '" + d + "/cert.pem' >/dev/null";
+    EXPECT_EQ(std::system(verify.c_str()), 0) << verify;
+    const std::string smime = "openssl smime -verify -text -in '" + d + "/permissions.p7s' -CAfile '" + keys +
+                              "/permissions_ca.pem' -out '" + d + "/verified.xml' 2>/dev/null";
+    EXPECT_EQ(std::system(smime.c_str()), 0) << smime;
+    std::ifstream a(d + "/verified.xml"), b(d + "/permissions.xml");
+    std::string va((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+    std::erase(va, '\r');  // S/MIME text is signed in canonical CRLF form
+    const std::string vb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(va, vb) << who << ": the signed text is the grant";
+    const std::string want = "CN=roleswap team 7 " + (who == "monitor" ? std::string("monitor") : "robot " + who.substr(5));
+    EXPECT_NE(vb.find("<subject_name>" + want + ",OU=team 7,O=roleswap</subject_name>"), std::string::npos) << vb;
+    const std::string subject = "openssl x509 -noout -subject -nameopt RFC2253 -in '" + d + "/cert.pem' | grep -q '" +
+                                want + ",OU=team 7,O=roleswap'";
+    EXPECT_EQ(std::system(subject.c_str()), 0) << subject;
+    EXPECT_EQ(fs::status(d + "/key.pem").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  }
+  const std::string gov = "openssl smime -verify -text -in '" + keys + "/governance.p7s' -CAfile '" + keys +
+                          "/permissions_ca.pem' -out /dev/null 2>/dev/null";
+  EXPECT_EQ(std::system(gov.c_str()), 0);
+  // A certificate of another team's CA does not verify against ours.
+  const std::string other = make_keys(7, "other");
+  const std::string cross = "openssl verify -CAfile '" + keys + "/identity_ca.pem' '" + other +
+                            "/robot1/cert.pem' >/dev/null 2>&1";
+  EXPECT_NE(std::system(cross.c_str()), 0);
+  EXPECT_EQ(fs::file_size(keys + "/team.key"), 32u);
+  EXPECT_EQ(fs::status(keys + "/team.key").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  for (const char* ca : {"/ca/identity_ca_key.pem", "/ca/permissions_ca_key.pem"})
+    EXPECT_EQ(fs::status(keys + ca).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+
+  // An existing directory is never overwritten without --force; bad arguments exit 2.
+  const auto run = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {ROLESWAP_ROBOT_PATH, "keys"});
+    ChildProcess p(args, path("keys.log"));
+    return p.wait(30s);
+  };
+  const auto before = fs::last_write_time(keys + "/robot0/cert.pem");
+  EXPECT_EQ(run({"--team", "7", "--robots", "4", "--out", keys}), 2);
+  EXPECT_EQ(fs::last_write_time(keys + "/robot0/cert.pem"), before);
+  EXPECT_EQ(run({"--team", "7", "--robots", "4", "--out", keys, "--force"}), 0);
+  EXPECT_NE(fs::last_write_time(keys + "/robot0/cert.pem"), before);
+  EXPECT_EQ(run({"--team", "0", "--robots", "4", "--out", path("k0")}), 2);
+  EXPECT_EQ(run({"--team", "1", "--robots", "17", "--out", path("k1")}), 2);
+  EXPECT_EQ(run({"--team", "1", "--robots", "4"}), 2);
+  EXPECT_EQ(run({"--team", "x", "--robots", "4", "--out", path("k2")}), 2);
+  EXPECT_EQ(run({"--team", "1", "--robots", "4", "--out", path("k3"), "--days", "0"}), 2);
+  EXPECT_FALSE(fs::exists(path("k0")) || fs::exists(path("k1")) || fs::exists(path("k2")) || fs::exists(path("k3")));
+  // The script is a wrapper around the subcommand.
+  const std::string script = std::string("ROLESWAP_ROBOT='") + ROLESWAP_ROBOT_PATH + "' sh '" + ROLESWAP_KEYS_SCRIPT +
+                             "' --team 2 --robots 2 --out '" + path("script") + "' >/dev/null";
+  EXPECT_EQ(std::system(script.c_str()), 0);
+  EXPECT_TRUE(fs::exists(path("script") + "/robot1/permissions.p7s"));
 }
 
 TEST_F(SecurityTest, SecureTeamSwapsAndTheSecureMonitorSeesNoConflict) {
@@ -190,6 +231,48 @@ TEST_F(SecurityTest, ValidCertificateWithoutAGrantIsNeverMatched) {
                           keys + "/permissions_ca.pem' -inkey '" + keys + "/ca/permissions_ca_key.pem'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   expect_team_unaffected(123, keys, {"--secure", nogrant}, true);
+}
+
+TEST_F(SecurityTest, TeammateCredentialsCannotSpeakForAnotherRobot) {
+  // Robot 1's genuine credentials in the hands of an impersonator claiming to be robot 2, beside
+  // the whole secure team (robot 1 included).
+  const std::string keys = make_keys(1, "keys");
+  const int domain = 125;
+  auto mon = monitor(domain, 7.5, {"--secure", keys});
+  std::vector<ChildProcess> team;
+  for (int id = 0; id < 4; ++id) team.push_back(robot(domain, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
+  ChildProcess imp({ROLESWAP_IMPERSONATOR_PATH, "--domain", std::to_string(domain), "--team", "1", "--robots", "4",
+                    "--as", "1", "--claim", "2", "--count", "20", "--secure", keys, "--json", path("imp.json")},
+                   path("imp.log"));
+  EXPECT_EQ(imp.wait(30s), 0);
+  for (auto& r : team) EXPECT_EQ(r.wait(30s), 0);
+  EXPECT_EQ(mon.wait(30s), 0);
+
+  const json i = report("imp");
+  ASSERT_FALSE(i.is_null());
+  // 1. Access control refuses every writer in robot 2's partitions (its sender partition and its
+  //    direct partitions to 0, 1, 3): robot 1's grant does not cover them.
+  EXPECT_EQ(i["refused"].size(), i["foreign_partitions"].get<std::size_t>()) << i.dump();
+  EXPECT_TRUE(i["created"].empty()) << i.dump();
+  ASSERT_TRUE(i["matched"].get<bool>()) << "the impersonator's own (granted) writers never matched";
+  // 2. What it sent in its own partitions claiming robot 2's id: every sample refused and counted.
+  std::uint64_t committed = 0, refused = 0;
+  for (int id = 0; id < 4; ++id) {
+    const json r = report("r" + std::to_string(id));
+    ASSERT_FALSE(r.is_null());
+    committed += r["swaps"]["committed"].get<std::uint64_t>();
+    const json& rej = r["messages"]["rejected"];
+    const auto sent = i["sent"][static_cast<std::size_t>(id)].get<std::uint64_t>();
+    EXPECT_EQ(count(rej, "impersonation"), sent) << "robot " << id << ": " << rej;
+    for (const auto& [reason, n] : rej.items())
+      EXPECT_EQ(reason, "impersonation") << "unexpected rejection " << reason << ": " << n;
+    refused += count(rej, "impersonation");
+  }
+  EXPECT_EQ(refused, 2u * 2u * 20u);  // robots 0 and 3, a broadcast and a direct sample each, 20 times
+  EXPECT_GE(committed, 4u);
+  const json m = report("monitor");
+  ASSERT_FALSE(m.is_null());
+  EXPECT_EQ(m["conflicts"].get<int>(), 0);
 }
 
 TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples) {

@@ -1,5 +1,5 @@
 // Team-only communication (docs/security.md): the DDS Security configuration of a robot or monitor
-// made by scripts/make-team-keys.sh, and the HMAC mode for teams that cannot run DDS Security, in
+// made by `roleswap-robot keys` (keys.hpp), and the HMAC mode for teams that cannot run DDS Security, in
 // which every protocol sample carries HMAC-SHA-256 tags (roleswap/auth.hpp) in its `auth` field.
 #pragma once
 
@@ -25,6 +25,11 @@ std::string robot_identity(RobotId r);
 /// To be composed with the loopback configuration (compose_config), never used instead of it.
 /// Throws std::runtime_error naming the first missing file.
 std::string security_config(const std::filesystem::path& team_dir, const std::string& identity);
+
+/// The identity of the simulator's DDS mode ("sim"): one process hosts every robot's participant,
+/// and Cyclone 0.10's access control holds one permissions document per process, so they share an
+/// identity whose grant covers every robot's sender partitions (docs/security.md).
+inline constexpr const char* kSimIdentity = "sim";
 
 /// Reads a team key: a file of exactly 32 bytes. Throws std::runtime_error otherwise.
 TeamKey load_team_key(const std::filesystem::path& path);
