@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
   int max_delay = 1, drift = 0;
   long long quantum_us = 50'000;
   bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false;
-  bool no_repair = false;
+  bool no_repair = false, stop_at_first = false, compact = false;
   int resends = -1, retries = -1;
   std::string proposals = "all";
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
@@ -128,6 +128,9 @@ int main(int argc, char** argv) {
   app.add_option("--proposals", proposals, "all (every valid assignment) | changing (all but the initial one)")->capture_default_str();
   app.add_flag("--no-repair", no_repair, "hardened: switch off automatic repair of a missing role");
   app.add_flag("--progress", progress, "a progress line on stderr every second");
+  app.add_flag("--stop-at-first", stop_at_first, "end at the first safety violation (with BFS, a shortest trace)");
+  app.add_flag("--compact", compact,
+               "compaction mode: 8-byte fingerprints only (no parent log, no liveness); traces are rebuilt by a second search");
 
   try {
     app.parse(argc, argv);
@@ -259,6 +262,9 @@ int main(int argc, char** argv) {
     opt.walks = walks;
     opt.walk_length = walk_length;
     opt.progress = progress;
+    opt.stop_at_first = stop_at_first;
+    opt.compact = compact;
+    if (compact && exact) throw std::invalid_argument("--compact and --exact exclude each other");
     const std::string err = check_spec(spec);
     if (!err.empty()) throw std::invalid_argument(err);
   } catch (const std::exception& e) {
@@ -282,14 +288,18 @@ int main(int argc, char** argv) {
         << "\n";
   char line[512];
   std::snprintf(line, sizeof line,
-                "  %llu states, %llu transitions, depth %llu, %.2f s, %.0f states/s, %.1f bytes/state (visited set), "
-                "peak RSS %.1f MB, collision probability %.2g%s\n",
+                "  %llu states, %llu transitions, depth %llu, %.2f s (CPU %.2f s), %.0f states/s (%.0f per CPU-second), "
+                "%.1f bytes/state (visited set) + %.0f (parent log), peak RSS %.1f MB, collision probability %.2g%s\n",
                 static_cast<unsigned long long>(res.states), static_cast<unsigned long long>(res.transitions),
-                static_cast<unsigned long long>(res.depth), res.seconds, res.states_per_second, res.bytes_per_state,
+                static_cast<unsigned long long>(res.depth), res.seconds, res.cpu_seconds, res.states_per_second,
+                res.states_per_cpu_second, res.bytes_per_state, res.trace_bytes_per_state,
                 static_cast<double>(res.peak_memory_bytes) / 1e6, res.collision_probability,
                 res.complete ? "" : ("  [" + res.stop_reason + "]").c_str());
   human << line;
   if (res.blocked) human << "  " << res.blocked << " steps waited on a full link (channel capacity bound)\n";
+  if (res.trace_rebuild_states)
+    human << "  traces rebuilt by a second search over " << res.trace_rebuild_states << " states in " << res.trace_rebuild_seconds
+          << " s\n";
 
   json report = spec_json(spec);
   report.erase("proposals");
@@ -305,6 +315,15 @@ int main(int argc, char** argv) {
   report["depth"] = res.depth;
   report["seconds"] = res.seconds;
   report["states_per_second"] = res.states_per_second;
+  report["cpu_seconds"] = res.cpu_seconds;
+  report["states_per_cpu_second"] = res.states_per_cpu_second;
+  report["compact"] = opt.compact;
+  report["stop_at_first"] = opt.stop_at_first;
+  report["peak_frontier_bytes"] = res.peak_frontier;
+  if (res.trace_rebuild_states) {
+    report["trace_rebuild_states"] = res.trace_rebuild_states;
+    report["trace_rebuild_seconds"] = res.trace_rebuild_seconds;
+  }
   report["bytes_per_state"] = res.bytes_per_state;
   report["trace_bytes_per_state"] = res.trace_bytes_per_state;
   report["peak_memory_bytes"] = res.peak_memory_bytes;

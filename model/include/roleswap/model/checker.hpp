@@ -6,12 +6,16 @@
 
 #include <absl/container/flat_hash_map.h>
 #include <absl/container/flat_hash_set.h>
+#include <sys/mman.h>
 #include <xxhash.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -57,6 +61,11 @@ struct SearchOptions {
   std::uint64_t walks = 10'000;
   std::uint32_t walk_length = 400;
   bool progress = false;           ///< a progress line on stderr every second
+  bool stop_at_first = false;      ///< end the search at the first safety violation (BFS: a shortest one)
+  /// Compaction: the visited set is 8-byte fingerprints only (no parent log, no graph, so no liveness);
+  /// a violation's trace is rebuilt by a second search that logs parents and stops once it has met
+  /// every violation the first one found (the search order is deterministic, so it meets the same ones).
+  bool compact = false;
 };
 
 /// A path from the initial state as action indices (the n-th enabled action, in for_each_action
@@ -81,10 +90,14 @@ struct SearchResult {
   std::uint64_t blocked = 0;  ///< steps that waited on a full link (channel bound)
   std::uint64_t depth = 0;
   double seconds = 0;
+  double cpu_seconds = 0;             ///< CPU time of the search (the machine may be shared)
   double states_per_second = 0;
+  double states_per_cpu_second = 0;
+  double trace_rebuild_seconds = 0;   ///< compaction: the second search that rebuilt traces
+  std::uint64_t trace_rebuild_states = 0;
   double visited_bytes = 0;       ///< memory of the visited set
   double bytes_per_state = 0;     ///< visited set bytes / states
-  double trace_bytes_per_state = 0;
+  double trace_bytes_per_state = 0;  ///< parent log bytes / states (0 in compaction mode)
   std::uint64_t peak_frontier = 0;
   std::uint64_t peak_memory_bytes = 0;  ///< process peak RSS
   double collision_probability = 0;  ///< chance that a fingerprint collision hid a state (0 in exact mode)
@@ -112,39 +125,125 @@ inline std::uint64_t peak_rss_bytes() {
 
 namespace detail {
 
+inline double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Zeroed memory for big tables: mmap'ed and advised into huge pages (random probes into a table of
+/// hundreds of MB otherwise miss the TLB on almost every lookup, which costs a lot under a hypervisor).
+inline void* table_alloc(std::size_t bytes) {
+  if (bytes < (std::size_t{2} << 20)) return std::calloc(bytes, 1);
+  void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) return nullptr;
+  madvise(p, bytes, MADV_HUGEPAGE);
+  return p;
+}
+inline void table_free(void* p, std::size_t bytes) {
+  if (!p) return;
+  if (bytes < (std::size_t{2} << 20)) std::free(p);
+  else munmap(p, bytes);
+}
+
+/// A set of 64-bit fingerprints (optionally each with a 32-bit state id): open addressing over
+/// buckets of eight slots (one cache line), probed bucket by bucket, kept at most 90 % full and grown
+/// by half, so that it never uses more than 8 / 0.6 = 13.3 bytes per fingerprint (plus 4 for an id).
+/// Fingerprint 0 marks an empty slot; a state whose fingerprint is 0 is stored as 1 (a collision
+/// like any other, within the reported probability).
+class FingerprintTable {
+ public:
+  explicit FingerprintTable(bool with_ids) : with_ids_(with_ids) { rebuild(64); }
+  ~FingerprintTable() {
+    table_free(slots_, buckets_ * 8 * sizeof(std::uint64_t));
+    if (ids_) table_free(ids_, buckets_ * 8 * sizeof(std::uint32_t));
+  }
+  FingerprintTable(const FingerprintTable&) = delete;
+  FingerprintTable& operator=(const FingerprintTable&) = delete;
+
+  void reserve(std::size_t n) {
+    const auto buckets = static_cast<std::size_t>(static_cast<double>(n) / (kMaxLoad * 8)) + 1;
+    if (buckets > buckets_) rebuild(buckets);
+  }
+  void prefetch(std::uint64_t fp) const { __builtin_prefetch(slots_ + 8 * bucket(fix(fp)), 0, 3); }
+  /// {id, inserted}: the stored id when present, else `next_id` (stored).
+  std::pair<std::uint32_t, bool> insert(std::uint64_t fp, std::uint32_t next_id) {
+    if (count_ >= limit_) rebuild(buckets_ + buckets_ / 2);
+    fp = fix(fp);
+    std::size_t b = bucket(fp);
+    for (;;) {
+      std::uint64_t* s = slots_ + 8 * b;
+      for (std::size_t k = 0; k < 8; ++k) {
+        if (s[k] == fp) return {with_ids_ ? ids_[8 * b + k] : 0u, false};
+        if (s[k] == 0) {
+          s[k] = fp;
+          if (with_ids_) ids_[8 * b + k] = next_id;
+          ++count_;
+          return {next_id, true};
+        }
+      }
+      if (++b == buckets_) b = 0;
+    }
+  }
+  std::size_t size() const { return count_; }
+  std::size_t memory_bytes() const { return buckets_ * 8 * (sizeof(std::uint64_t) + (with_ids_ ? sizeof(std::uint32_t) : 0)); }
+
+ private:
+  static constexpr double kMaxLoad = 0.9;
+  static std::uint64_t fix(std::uint64_t fp) { return fp == 0 ? 1 : fp; }
+  std::size_t bucket(std::uint64_t fp) const {
+    __extension__ using u128 = unsigned __int128;  // the high half of fp * buckets: a uniform bucket
+    return static_cast<std::size_t>((static_cast<u128>(fp) * buckets_) >> 64);
+  }
+  void rebuild(std::size_t buckets) {
+    auto* slots = static_cast<std::uint64_t*>(table_alloc(buckets * 8 * sizeof(std::uint64_t)));
+    auto* ids = with_ids_ ? static_cast<std::uint32_t*>(table_alloc(buckets * 8 * sizeof(std::uint32_t))) : nullptr;
+    if (!slots || (with_ids_ && !ids)) throw std::bad_alloc();
+    std::uint64_t* old = slots_;
+    std::uint32_t* old_ids = ids_;
+    const std::size_t old_n = buckets_ * 8;
+    slots_ = slots;
+    ids_ = ids;
+    buckets_ = buckets;
+    limit_ = static_cast<std::size_t>(kMaxLoad * static_cast<double>(buckets * 8));
+    count_ = 0;
+    for (std::size_t i = 0; i < old_n; ++i)
+      if (old[i]) insert(old[i], old_ids ? old_ids[i] : 0);
+    table_free(old, old_n * sizeof(std::uint64_t));
+    table_free(old_ids, old_n * sizeof(std::uint32_t));
+  }
+  bool with_ids_;
+  std::uint64_t* slots_ = nullptr;
+  std::uint32_t* ids_ = nullptr;
+  std::size_t buckets_ = 0, count_ = 0, limit_ = 0;
+};
+
 /// The visited set: fingerprints only, fingerprints with state ids (liveness), or whole states.
 class Visited {
  public:
   enum class Mode { fingerprints, fingerprint_ids, exact };
-  explicit Visited(Mode m) : mode_(m) {}
+  explicit Visited(Mode m) : mode_(m), fps_(m == Mode::fingerprint_ids) {}
   Mode mode() const { return mode_; }
+  void reserve(std::size_t n) {
+    if (mode_ != Mode::exact) fps_.reserve(n);
+  }
+  void prefetch(std::uint64_t fp) const {
+    if (mode_ != Mode::exact) fps_.prefetch(fp);
+  }
 
   /// Inserts; returns {id of the state, whether it is new}. `next_id` is the id a new state gets.
   std::pair<std::uint32_t, bool> insert(const std::uint8_t* bytes, std::size_t len, std::uint64_t fp,
                                         std::uint32_t next_id) {
-    switch (mode_) {
-      case Mode::fingerprints: return {next_id, fps_.insert(fp).second};
-      case Mode::fingerprint_ids: {
-        auto [it, inserted] = ids_.try_emplace(fp, next_id);
-        return {it->second, inserted};
-      }
-      case Mode::exact: {
-        const std::string_view key(reinterpret_cast<const char*>(bytes), len);
-        auto it = exact_.find(key);
-        if (it != exact_.end()) return {it->second, false};
-        exact_.emplace(store(key), next_id);
-        return {next_id, true};
-      }
-    }
-    return {next_id, false};
+    if (mode_ != Mode::exact) return fps_.insert(fp, next_id);
+    const std::string_view key(reinterpret_cast<const char*>(bytes), len);
+    auto it = exact_.find(key);
+    if (it != exact_.end()) return {it->second, false};
+    exact_.emplace(store(key), next_id);
+    return {next_id, true};
   }
   std::size_t memory_bytes() const {
-    switch (mode_) {
-      case Mode::fingerprints: return fps_.capacity() * (sizeof(std::uint64_t) + 1);
-      case Mode::fingerprint_ids: return ids_.capacity() * (sizeof(std::pair<std::uint64_t, std::uint32_t>) + 1);
-      case Mode::exact: return exact_.capacity() * (sizeof(std::pair<std::string_view, std::uint32_t>) + 1) + arena_bytes_;
-    }
-    return 0;
+    if (mode_ != Mode::exact) return fps_.memory_bytes();
+    return exact_.capacity() * (sizeof(std::pair<std::string_view, std::uint32_t>) + 1) + arena_bytes_;
   }
 
  private:
@@ -162,18 +261,65 @@ class Visited {
   }
 
   Mode mode_;
-  absl::flat_hash_set<std::uint64_t> fps_;
-  absl::flat_hash_map<std::uint64_t, std::uint32_t> ids_;
+  FingerprintTable fps_;
   absl::flat_hash_map<std::string_view, std::uint32_t> exact_;
   std::vector<std::unique_ptr<char[]>> chunks_;
   std::size_t used_ = 0;
   std::size_t arena_bytes_ = 0;
 };
 
-struct Parent {
+/// The breadth-first frontier: a FIFO of variable-length records in 4 MB chunks, each freed as soon as
+/// it has been read (so a level's memory goes as the next one grows).
+class RecordQueue {
+ public:
+  std::uint8_t* push(std::size_t len) {
+    if (chunks_.empty() || chunks_.back().used + len > kChunk) {
+      chunks_.push_back({std::unique_ptr<std::uint8_t[]>(new std::uint8_t[kChunk]), 0});
+      bytes_ += kChunk;
+    }
+    Chunk& c = chunks_.back();
+    std::uint8_t* p = c.data.get() + c.used;
+    c.used += len;
+    ++count_;
+    return p;
+  }
+  bool empty() const { return count_ == 0; }
+  std::size_t size() const { return count_; }
+  /// The next record; it stays valid until the next pop().
+  /// Records begin with their total length (u16).
+  const std::uint8_t* pop() {
+    if (read_ >= chunks_.front().used) {
+      // Keep the chunk being read alive until the next pop.
+      chunks_.pop_front();
+      bytes_ -= kChunk;
+      read_ = 0;
+    }
+    const std::uint8_t* p = chunks_.front().data.get() + read_;
+    std::uint16_t len;
+    std::memcpy(&len, p, 2);
+    read_ += len;
+    --count_;
+    return p;
+  }
+  std::size_t memory_bytes() const { return bytes_; }
+
+ private:
+  static constexpr std::size_t kChunk = 4u << 20;
+  struct Chunk {
+    std::unique_ptr<std::uint8_t[]> data;
+    std::size_t used;
+  };
+  std::deque<Chunk> chunks_;
+  std::size_t read_ = 0;
+  std::size_t count_ = 0;
+  std::size_t bytes_ = 0;
+};
+
+struct [[gnu::packed]] Parent {
   std::uint32_t parent;
   std::uint16_t action;
 };
+static_assert(sizeof(Parent) == 6);
 
 struct Edge {
   std::uint32_t src, dst, label;
@@ -191,15 +337,19 @@ class Checker {
 
   SearchResult run() {
     start_ = std::chrono::steady_clock::now();
+    cpu_start_ = detail::cpu_now();
     init_outcomes();
-    const bool graph = opt_.liveness && opt_.search != SearchKind::random && !c_.spec().symmetry;
+    compact_ = opt_.compact && !opt_.exact && opt_.search != SearchKind::random;
+    const bool graph = opt_.liveness && !compact_ && opt_.search != SearchKind::random && !c_.spec().symmetry;
     if (opt_.search == SearchKind::random) {
       random_walks();
     } else {
       const auto mode = opt_.exact ? detail::Visited::Mode::exact
                         : graph    ? detail::Visited::Mode::fingerprint_ids
                                    : detail::Visited::Mode::fingerprints;
+      keep_parents_ = !compact_;
       explore(mode, graph);
+      if (compact_) rebuild_traces();
     }
     finish(graph);
     return std::move(res_);
@@ -264,6 +414,7 @@ class Checker {
 
   Path path_to(std::uint32_t id) const {
     Path p;
+    if (!keep_parents_) return p;  // compaction: rebuilt afterwards (rebuild_traces)
     while (id != 0) {
       p.steps.push_back(parents_[id].action);
       id = parents_[id].parent;
@@ -355,98 +506,191 @@ class Checker {
 
   // ---- exhaustive search ----------------------------------------------------------------------------
 
+  // One successor of the state being expanded, kept until the whole batch is looked up (so that the
+  // fingerprint table's cache misses overlap: every slot is prefetched before the first insert).
+  struct Successor {
+    Action action;
+    std::uint16_t index;
+    std::uint16_t busy;
+    std::uint32_t off, len;
+    std::uint64_t fp;
+    std::uint32_t roles_moved;
+    bool stale_acted, commit, exclusive, valid_quiet;
+  };
+
+  bool safety_violated() {
+    for (Property p : {Property::S1, Property::S2, Property::S3, Property::deadlock, Property::determinism})
+      if (violated(p)) return true;
+    return false;
+  }
+
+  // The checks of check_transition(), from a successor's summary.
+  void check_successor(const Successor& sc, std::uint32_t parent_id, bool new_state) {
+    if (sc.stale_acted && !violated(Property::S3))
+      report(Property::S3, current_path(parent_id, sc.index), "a stale message changed its receiver's state");
+    if (sc.commit && !commit_seen_) {
+      commit_seen_ = true;
+      commit_path_ = current_path(parent_id, sc.index);
+    }
+    roles_moved_ |= sc.roles_moved;
+    if (!new_state) return;
+    if (!sc.exclusive && !violated(Property::S1))
+      report(Property::S1, current_path(parent_id, sc.index), "a role is held by two robots (or a pin is broken)");
+    if (!sc.valid_quiet && !violated(Property::S2))
+      report(Property::S2, current_path(parent_id, sc.index), "the team is quiet and the roles held are not a valid assignment");
+  }
+
+  // --check-determinism on the fast path: the step again gives the same record, and the reference path
+  // (apply + encode) gives it too (which also checks the explorer's incremental encoding).
+  void check_determinism_fast(const World& w, const std::uint8_t* prec, const Action& a, std::uint32_t id,
+                              std::uint16_t index, const std::uint8_t* rec, std::size_t len) {
+    World again;
+    again.assign(w);
+    StepEffects eff2;
+    std::size_t len2 = 0;
+    c_.apply_encoded(w, prec, again, a, eff2, buf2_.data(), len2);
+    bool same = len2 == len && std::memcmp(buf2_.data(), rec, len) == 0 && eff2.out.messages.size() == eff_.out.messages.size();
+    World ref;
+    ref.assign(w);
+    StepEffects eff3;
+    c_.apply(ref, a, eff3);
+    const std::size_t len3 = c_.encode(ref, buf2_.data());
+    same = same && len3 == len && std::memcmp(buf2_.data(), rec, len) == 0;
+    if (!same) report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
+  }
+
   void explore(detail::Visited::Mode mode, bool graph) {
     detail::Visited visited(mode);
-    buf_.resize(c_.max_encoded_size() + 16);
-    buf2_.resize(c_.max_encoded_size() + 16);
+    if (opt_.max_states) visited.reserve(static_cast<std::size_t>(opt_.max_states));
+    const std::size_t maxlen = c_.max_encoded_size();
+    buf_.resize(maxlen + 16);
+    buf2_.resize(maxlen + 16);
     const bool lifo = opt_.search == SearchKind::dfs;
-    // Frontier records: [u32 id][u16 depth][u16 len][bytes]. BFS: two levels; DFS: one stack.
-    std::vector<std::uint8_t> cur, nxt;
-    std::vector<std::size_t> stack_offsets;  // DFS: record starts
-    cur.reserve(1 << 20);
-    nxt.reserve(1 << 20);
-    auto push = [&](std::vector<std::uint8_t>& q, std::uint32_t id, std::uint16_t depth, const std::uint8_t* b,
-                    std::size_t len) {
-      const std::size_t at = q.size();
-      if (q.capacity() < at + 8 + len) q.reserve(q.capacity() * 2 + 8 + len);
-      q.resize(at + 8 + len);
-      std::memcpy(q.data() + at, &id, 4);
-      std::memcpy(q.data() + at + 4, &depth, 2);
-      const auto l16 = static_cast<std::uint16_t>(len);
-      std::memcpy(q.data() + at + 6, &l16, 2);
-      std::memcpy(q.data() + at + 8, b, len);
-      if (lifo) stack_offsets.push_back(at);
+    // Frontier records: [u16 total length][u16 depth][u32 id][encoding]. BFS: one FIFO; DFS: a stack.
+    constexpr std::size_t kHead = 8;
+    detail::RecordQueue queue;
+    std::vector<std::uint8_t> stack, popped;
+    std::vector<std::size_t> stack_at;
+    auto push = [&](std::uint32_t id, std::uint16_t depth, const std::uint8_t* b, std::size_t len) {
+      const auto total = static_cast<std::uint16_t>(kHead + len);
+      std::uint8_t* p;
+      if (lifo) {
+        stack_at.push_back(stack.size());
+        stack.resize(stack.size() + total);
+        p = stack.data() + stack_at.back();
+      } else {
+        p = queue.push(total);
+      }
+      std::memcpy(p, &total, 2);
+      std::memcpy(p + 2, &depth, 2);
+      std::memcpy(p + 4, &id, 4);
+      std::memcpy(p + kHead, b, len);
     };
 
     World w0 = c_.initial();
     const std::size_t len0 = c_.encode(w0, buf_.data());
     visited.insert(buf_.data(), len0, detail::fingerprint(buf_.data(), len0), 0);
-    parents_.push_back({0, 0});
+    std::uint64_t states = 1;
+    if (keep_parents_) parents_.push_back({0, 0});
     if (graph) busy_.push_back(busy_mask(w0));
-    push(cur, 0, 0, buf_.data(), len0);
+    push(0, 0, buf_.data(), len0);
     if (!exclusive_roles(c_.team(), w0)) report(Property::S1, Path{});
     if (!valid_when_quiet(c_, w0)) report(Property::S2, Path{});
 
     std::uint64_t lookups = 0;
     auto last_progress = start_;
-    std::size_t read = 0;
     World w;
+    std::vector<Successor> succs;
+    std::vector<std::uint8_t> arena(64 * maxlen);
     bool stopped = false;
     while (!stopped) {
-      if (lifo) {
-        if (stack_offsets.empty()) break;
-      } else if (read >= cur.size()) {
-        if (nxt.empty()) break;
-        cur.swap(nxt);
-        nxt.clear();
-        read = 0;
-      }
-      std::uint32_t id;
-      std::uint16_t depth, len;
       const std::uint8_t* rec;
-      std::vector<std::uint8_t> popped;
       if (lifo) {
-        const std::size_t at = stack_offsets.back();
-        stack_offsets.pop_back();
-        std::memcpy(&len, cur.data() + at + 6, 2);
-        popped.assign(cur.begin() + static_cast<std::ptrdiff_t>(at), cur.begin() + static_cast<std::ptrdiff_t>(at + 8 + len));
-        cur.resize(at);
+        if (stack_at.empty()) break;
+        const std::size_t at = stack_at.back();
+        stack_at.pop_back();
+        popped.assign(stack.begin() + static_cast<std::ptrdiff_t>(at), stack.end());
+        stack.resize(at);
         rec = popped.data();
       } else {
-        rec = cur.data() + read;
-        std::memcpy(&len, rec + 6, 2);
-        read += 8u + len;
+        if (queue.empty()) break;
+        rec = queue.pop();
       }
-      std::memcpy(&id, rec, 4);
-      std::memcpy(&depth, rec + 4, 2);
-      c_.decode(rec + 8, w);
+      std::uint16_t depth;
+      std::uint32_t id;
+      std::memcpy(&depth, rec + 2, 2);
+      std::memcpy(&id, rec + 4, 4);
+      const std::uint8_t* prec = rec + kHead;
+      c_.decode(prec, w);
       if (depth > res_.depth) res_.depth = depth;
-      expand(w, id, [&](std::uint16_t index, const Action& a, const World& succ, const StepEffects& eff) {
-        ++res_.transitions;
-        const std::size_t len1 = c_.encode(succ, buf_.data());
-        const std::uint64_t fp = detail::fingerprint(buf_.data(), len1);
-        ++lookups;
-        const auto next_id = static_cast<std::uint32_t>(parents_.size());
-        const auto [sid, inserted] = visited.insert(buf_.data(), len1, fp, next_id);
-        if (inserted) {
-          parents_.push_back({id, index});
-          if (graph) busy_.push_back(busy_mask(succ));
-          push(lifo ? cur : nxt, sid, static_cast<std::uint16_t>(depth + 1), buf_.data(), len1);
+
+      // Every successor: step, record, fingerprint, prefetch its slot.
+      succs.clear();
+      std::size_t used = 0;
+      std::uint16_t k = 0;
+      std::size_t protocol_steps = 0, blocked_protocol = 0;
+      c_.for_each_action(w, [&](const Action& a) {
+        const std::uint16_t index = k++;
+        next_.assign(w);
+        if (arena.size() < used + maxlen) arena.resize(2 * arena.size() + maxlen);
+        std::size_t len = 0;
+        if (c_.apply_encoded(w, prec, next_, a, eff_, arena.data() + used, len) == StepStatus::blocked) {
+          ++res_.blocked;
+          if (a.is_protocol_step()) ++blocked_protocol;
+          return;
         }
-        if (graph && a.is_protocol_step()) edges_.push_back({id, sid, label_of(w, a), index});
-        check_transition(succ, eff, id, index, inserted);
+        if (a.is_protocol_step()) ++protocol_steps;
+        Successor sc{};
+        sc.action = a;
+        sc.index = index;
+        sc.off = static_cast<std::uint32_t>(used);
+        sc.len = static_cast<std::uint32_t>(len);
+        sc.fp = detail::fingerprint(arena.data() + used, len);
+        visited.prefetch(sc.fp);
+        sc.stale_acted = eff_.stale_acted;
+        for (const Event& e : eff_.out.events) {
+          if (e.kind == EventKind::swap_committed) sc.commit = true;
+          if (e.kind == EventKind::role_taken && e.role < 32 && initial_holder_[e.role] != eff_.actor)
+            sc.roles_moved |= 1u << e.role;
+        }
+        sc.exclusive = exclusive_roles(c_.team(), next_);
+        sc.valid_quiet = valid_when_quiet(c_, next_);
+        sc.busy = graph ? busy_mask(next_) : 0;
+        if (opt_.check_determinism) check_determinism_fast(w, prec, a, id, index, arena.data() + used, len);
+        used += len;
+        succs.push_back(sc);
       });
-      const std::size_t frontier = lifo ? stack_offsets.size() : (cur.size() - read) / 64 + nxt.size() / 64;
-      (void)frontier;
-      if ((res_.transitions & 0x3FFF) == 0 || parents_.size() % 65536 == 0) {
+      if (protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock))
+        report(Property::deadlock, path_to(id),
+               blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
+                                : "a robot is busy and no delivery or timer can happen");
+
+      // Look them up, in order (so that "first" and "shortest" mean what they meant).
+      for (const Successor& sc : succs) {
+        ++res_.transitions;
+        ++lookups;
+        const std::uint8_t* b = arena.data() + sc.off;
+        const auto [sid, inserted] = visited.insert(b, sc.len, sc.fp, static_cast<std::uint32_t>(states));
+        if (inserted) {
+          ++states;
+          if (keep_parents_) parents_.push_back({id, sc.index});
+          if (graph) busy_.push_back(sc.busy);
+          push(sid, static_cast<std::uint16_t>(depth + 1), b, sc.len);
+        }
+        if (graph && sc.action.is_protocol_step()) edges_.push_back({id, sid, label_of(w, sc.action), sc.index});
+        check_successor(sc, id, inserted);
+      }
+
+      if ((states & 0xFFF) == 0 || (res_.transitions & 0x3FFF) < succs.size()) {
         const auto now = std::chrono::steady_clock::now();
-        const std::size_t fbytes = cur.size() + nxt.size();
+        const std::size_t fbytes = queue.memory_bytes() + stack.capacity();
         if (fbytes > res_.peak_frontier) res_.peak_frontier = fbytes;
         if (opt_.progress && now - last_progress >= std::chrono::seconds(1)) {
           last_progress = now;
           const double el = std::chrono::duration<double>(now - start_).count();
-          std::fprintf(stderr, "states %zu  rate %.0f/s  frontier %.1f MB  depth %u  elapsed %.0fs\n", parents_.size(),
-                       static_cast<double>(parents_.size()) / el, static_cast<double>(fbytes) / 1e6, depth, el);
+          std::fprintf(stderr, "states %llu  rate %.0f/s  frontier %zu states (%.1f MB)  depth %u  elapsed %.0fs\n",
+                       static_cast<unsigned long long>(states), static_cast<double>(states) / el,
+                       lifo ? stack_at.size() : queue.size(), static_cast<double>(fbytes) / 1e6, depth, el);
         }
         if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + parents_.size() * sizeof(detail::Parent) +
                                              edges_.size() * sizeof(detail::Edge) >
@@ -455,19 +699,64 @@ class Checker {
           stopped = true;
         }
       }
-      if (opt_.max_states && parents_.size() >= opt_.max_states) {
+      if (opt_.max_states && states >= opt_.max_states) {
         res_.stop_reason = "state bound reached";
         stopped = true;
       }
+      if (opt_.stop_at_first && safety_violated()) {
+        res_.stop_reason = "stopped at the first violation (--stop-at-first)";
+        stopped = true;
+      }
+      if (!stop_when_.empty()) {
+        bool all = true;
+        for (Property p : stop_when_) all = all && violated(p);
+        if (all) stopped = true;
+      }
     }
     res_.complete = !stopped;
-    res_.states = parents_.size();
+    res_.states = states;
     res_.visited_bytes = static_cast<double>(visited.memory_bytes());
     if (mode != detail::Visited::Mode::exact) {
       // TLC's estimate: each lookup that found a "visited" state could have met a different state with
       // the same fingerprint with probability states / 2^64.
       res_.collision_probability = std::min(1.0, static_cast<double>(lookups) * static_cast<double>(res_.states) / 0x1p64);
     }
+  }
+
+  // Compaction mode: a second search, with the parent log, rebuilds the traces of the violations the
+  // first one found. The search order is deterministic, so it meets the same first violations; it stops
+  // once it has them all.
+  void rebuild_traces() {
+    std::vector<Property> wanted;
+    for (const auto& o : res_.properties)
+      if (o.verdict == Verdict::violated && o.property != Property::sometimes_commit &&
+          o.property != Property::sometimes_roles_move)
+        wanted.push_back(o.property);
+    if (wanted.empty()) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    SearchResult first = std::move(res_);
+    const bool first_commit = commit_seen_;
+    const std::uint32_t first_moved = roles_moved_;
+    res_ = SearchResult{};
+    init_outcomes();
+    commit_seen_ = false;
+    roles_moved_ = 0;
+    keep_parents_ = true;
+    stop_when_ = wanted;
+    explore(detail::Visited::Mode::fingerprints, false);
+    for (Property p : wanted) {
+      const PropertyOutcome* again = res_.find(p);
+      for (auto& o : first.properties)
+        if (o.property == p && again && again->witness) o.witness = again->witness;
+    }
+    first.trace_rebuild_states = res_.states;
+    first.trace_rebuild_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res_ = std::move(first);
+    if (!commit_seen_) commit_path_ = Path{};
+    commit_seen_ = first_commit;
+    roles_moved_ = first_moved;
+    stop_when_.clear();
+    std::vector<detail::Parent>().swap(parents_);
   }
 
   // ---- random walks -------------------------------------------------------------------------------------
@@ -705,6 +994,7 @@ class Checker {
       if (live && !graph) {
         o.verdict = Verdict::unchecked;
         o.note = opt_.search == SearchKind::random ? "liveness needs an exhaustive search"
+                 : compact_                        ? "liveness needs the graph, which compaction mode does not keep"
                  : symmetric                       ? "liveness is not checked on the symmetry-reduced graph"
                                                    : "liveness check switched off";
         continue;
@@ -738,9 +1028,11 @@ class Checker {
     }
     res_.verdict = any_violation ? Verdict::violated : any_incomplete || !res_.complete ? Verdict::incomplete : Verdict::holds;
     res_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    res_.cpu_seconds = detail::cpu_now() - cpu_start_;
     res_.states_per_second = res_.seconds > 0 ? static_cast<double>(res_.states) / res_.seconds : 0;
+    res_.states_per_cpu_second = res_.cpu_seconds > 0 ? static_cast<double>(res_.states) / res_.cpu_seconds : 0;
     res_.bytes_per_state = res_.states ? res_.visited_bytes / static_cast<double>(res_.states) : 0;
-    res_.trace_bytes_per_state = static_cast<double>(sizeof(detail::Parent));
+    res_.trace_bytes_per_state = compact_ || opt_.search == SearchKind::random ? 0.0 : static_cast<double>(sizeof(detail::Parent));
     res_.peak_memory_bytes = peak_rss_bytes();
   }
 
@@ -748,6 +1040,10 @@ class Checker {
   SearchOptions opt_;
   SearchResult res_;
   std::chrono::steady_clock::time_point start_;
+  double cpu_start_ = 0;
+  bool compact_ = false;
+  bool keep_parents_ = true;
+  std::vector<Property> stop_when_;
   std::vector<detail::Parent> parents_;
   std::vector<std::uint16_t> busy_;
   std::vector<detail::Edge> edges_, csr_;

@@ -98,9 +98,10 @@ struct World {
     nmsg = o.nmsg;
     attempts_left = o.attempts_left;
     timer_rank = o.timer_rank;
-    std::copy_n(o.node.begin(), robots, node.begin());
-    std::copy_n(o.durable.begin(), robots, durable.begin());
-    std::copy_n(o.net.begin(), nmsg, net.begin());
+    // Element loops, not memmove calls: the copies are short and this runs once per transition.
+    for (std::size_t i = 0; i < robots; ++i) node[i] = o.node[i];
+    for (std::size_t i = 0; i < robots; ++i) durable[i] = o.durable[i];
+    for (std::size_t i = 0; i < nmsg; ++i) net[i] = o.net[i];
   }
   Assignment holdings() const {
     Assignment a;
@@ -211,8 +212,8 @@ class Cluster {
     if (spec_.proposals.empty()) spec_.proposals = all_assignments(spec_.team);
     n_ = spec_.team.robots;
     if (spec_.symmetry) build_symmetry_group();
-    node_bytes_ = 1 + 3 + 3 + 1 + 4 + 1 + 2 + 6 + n_;
-    msg_bytes_ = 12 + n_;
+    build_layout();
+    delta_ok_ = perms_.empty() && !spec_.bounds.fifo && spec_.bounds.timing != TimingModel::ordered_timers;
   }
 
   const ClusterSpec& spec() const { return spec_; }
@@ -222,7 +223,9 @@ class Cluster {
   const std::vector<Assignment>& proposals() const { return spec_.proposals; }
   std::size_t symmetry_group_size() const { return perms_.empty() ? 1 : perms_.size(); }
   /// Largest encoding of any World of this cluster.
-  std::size_t max_encoded_size() const { return header_bytes() + n_ * (node_bytes_ + 8) + kMaxInFlight * msg_bytes_; }
+  std::size_t max_encoded_size() const {
+    return 8 * (lay_.header_words + n_ * (lay_.node_words + lay_.durable_words) + kMaxInFlight * lay_.msg_words);
+  }
 
   /// The team at start: every robot holding its initial role, nothing in flight.
   World initial() const {
@@ -277,6 +280,30 @@ class Cluster {
   /// Applies `a` to `w` in place, running the real node code; `eff` says what happened. The result
   /// is canonicalised. Returns blocked (and leaves `w` unspecified) if a link would overflow.
   StepStatus apply(World& w, const Action& a, StepEffects& eff) const {
+    if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
+    canonicalise(w);
+    return StepStatus::ok;
+  }
+
+  /// The explorer's fast path: `w` is a copy of `parent`, a World decoded from the canonical encoding
+  /// `parent_rec`. Applies `a` to `w` like apply() and writes the successor's canonical encoding to
+  /// `out` (length in `len`), the same bytes as apply() followed by encode(). The successor is
+  /// canonical except for the order of its network (which the encoding has), so use `w` only for
+  /// order-independent questions (roles, phases, quietness) and the encoding for everything else.
+  StepStatus apply_encoded(const World& parent, const std::uint8_t* parent_rec, World& w, const Action& a,
+                           StepEffects& eff, std::uint8_t* out, std::size_t& len) const {
+    if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
+    bool full = !delta_ok_ || a.kind == ActionKind::crash || a.kind == ActionKind::partition ||
+                a.kind == ActionKind::advance;
+    if (canonical_values(w)) full = true;
+    if (!full && encode_delta(parent, parent_rec, w, a, eff.actor, out, len)) return StepStatus::ok;
+    normalise_network(w);
+    len = encode(w, out);
+    return StepStatus::ok;
+  }
+
+  /// One step without canonicalisation (apply() = step() + canonicalise()).
+  StepStatus step(World& w, const Action& a, StepEffects& eff) const {
     eff.clear();
     switch (a.kind) {
       case ActionKind::deliver: {
@@ -353,7 +380,6 @@ class Cluster {
         break;
       }
     }
-    canonicalise(w);
     return StepStatus::ok;
   }
 
@@ -361,6 +387,13 @@ class Cluster {
 
   /// Maps a World to the canonical representative of its abstract state (idempotent).
   void canonicalise(World& w) const {
+    canonical_values(w);
+    normalise_network(w);
+  }
+
+  /// canonicalise() but for the order of the network. Returns true if Lamport numbers were renamed or
+  /// timer ranks renumbered (values outside the stepping robot changed).
+  bool canonical_values(World& w) const {
     const Bounds& b = spec_.bounds;
     for (RobotId r = 0; r < n_; ++r) {
       NodeState& s = w.node[r];
@@ -381,9 +414,12 @@ class Cluster {
     }
     if (w.crashes_left == 0)  // durable records are only ever read by a restart
       for (RobotId r = 0; r < n_; ++r) w.durable[r] = Durable{};
-    rename_lamport(w);
-    if (b.timing == TimingModel::ordered_timers) compact_ranks(w);
-    normalise_network(w);
+    bool changed = rename_lamport(w);
+    if (b.timing == TimingModel::ordered_timers) {
+      compact_ranks(w);
+      changed = true;
+    }
+    return changed;
   }
 
   // ---- encoding ---------------------------------------------------------------------------------
@@ -411,66 +447,87 @@ class Cluster {
 
   /// Rebuilds a World from encode() output.
   void decode(const std::uint8_t* in, World& w) const {
-    std::size_t i = 0;
+    const Layout& L = lay_;
+    BitReader br{in};
     w.robots = n_;
-    for (RobotId r = 0; r < n_; ++r) w.attempts_left[r] = in[i++];
-    w.drops_left = in[i++];
-    w.dups_left = in[i++];
-    w.crashes_left = in[i++];
-    w.partitions_left = in[i++];
-    w.nmsg = in[i++];
+    for (RobotId r = 0; r < n_; ++r) w.attempts_left[r] = static_cast<std::uint8_t>(br.get(L.attempts));
+    w.drops_left = static_cast<std::uint8_t>(br.get(L.drops));
+    w.dups_left = static_cast<std::uint8_t>(br.get(L.dups));
+    w.crashes_left = static_cast<std::uint8_t>(br.get(L.crashes));
+    w.partitions_left = static_cast<std::uint8_t>(br.get(L.partitions));
+    w.nmsg = static_cast<std::uint8_t>(br.get(L.nmsg));
+    br.align();
+    const bool bounded = spec_.bounds.timing == TimingModel::bounded;
     for (RobotId r = 0; r < n_; ++r) {
       NodeState& s = w.node[r];
-      const std::uint8_t code = in[i++];
+      const auto code = static_cast<std::uint8_t>(br.get(L.code));
       w.timer_rank[r] = 0;
       if (code == 0) {
         s.deadline = kNever;
-      } else if (spec_.bounds.timing == TimingModel::bounded) {
+      } else if (bounded) {
         s.deadline = static_cast<TimeUs>(code - 1) * spec_.bounds.quantum_us;
       } else {
         s.deadline = 0;
         if (spec_.bounds.timing == TimingModel::ordered_timers) w.timer_rank[r] = code;
       }
-      i = get_attempt(in, i, s.attempt);
-      i = get_attempt(in, i, s.last_decided);
-      s.seq = in[i++];
-      if (spec_.bounds.timing == TimingModel::bounded) {
-        s.rng = get32(in + i);
-        i += 4;
-      } else {
-        s.rng = 1;
-      }
-      s.incarnation = in[i++];
-      s.acks = static_cast<std::uint16_t>(in[i] | (in[i + 1] << 8));
-      i += 2;
+      get_attempt(br, s.attempt);
+      get_attempt(br, s.last_decided);
+      s.seq = static_cast<std::uint32_t>(br.get(L.seq));
+      s.rng = bounded ? static_cast<std::uint32_t>(br.get(L.rng)) : 1u;
+      s.incarnation = static_cast<std::uint16_t>(br.get(L.inc));
+      s.acks = static_cast<std::uint16_t>(br.get(n_));
       s.self = r;
-      s.role = in[i++];
-      s.role_before = in[i++];
-      s.phase = static_cast<Phase>(in[i++]);
-      s.resends = in[i++];
-      s.retries_left = in[i++];
-      s.flags = in[i++];
+      s.role = get_role(br);
+      s.role_before = get_role(br);
+      s.phase = static_cast<Phase>(br.get(3));
+      s.resends = static_cast<std::uint8_t>(br.get(L.resends));
+      s.retries_left = static_cast<std::uint8_t>(br.get(L.retries));
+      s.flags = static_cast<std::uint8_t>(br.get(3));
       s.reserved = 0;
       s.plan = Assignment{};
-      for (RobotId k = 0; k < n_; ++k) s.plan[k] = in[i++];
+      for (RobotId k = 0; k < n_; ++k) s.plan[k] = get_role(br);
+      br.align();
     }
     if (w.crashes_left > 0) {
       for (RobotId r = 0; r < n_; ++r) {
         Durable& d = w.durable[r];
-        d.incarnation = in[i++];
-        i = get_attempt(in, i, d.promised);
-        i = get_attempt(in, i, d.last_decided);
-        d.last_committed = in[i++] != 0;
+        d.incarnation = static_cast<std::uint16_t>(br.get(L.inc));
+        get_attempt(br, d.promised);
+        get_attempt(br, d.last_decided);
+        d.last_committed = br.get(1) != 0;
+        br.align();
       }
     } else {
       for (RobotId r = 0; r < n_; ++r) w.durable[r] = Durable{};
     }
-    for (std::size_t k = 0; k < w.nmsg; ++k) i = get_message(in, i, w.net[k]);
+    for (std::size_t k = 0; k < w.nmsg; ++k) {
+      InFlight& f = w.net[k];
+      Message& m = f.msg;
+      m = Message{};
+      f.count = static_cast<std::uint8_t>(br.get(L.count));
+      m.type = static_cast<MsgType>(br.get(4));
+      m.from = static_cast<RobotId>(br.get(L.from));
+      m.to = static_cast<RobotId>(br.get(L.from));
+      m.sender_incarnation = static_cast<std::uint16_t>(br.get(L.inc));
+      get_attempt(br, m.attempt);
+      m.role = get_role(br);
+      m.detail = static_cast<std::uint8_t>(br.get(2));
+      m.hint_seq = static_cast<std::uint32_t>(br.get(L.seq));
+      f.age = static_cast<std::uint8_t>(br.get(L.age));
+      for (RobotId j = 0; j < n_; ++j) m.plan[j] = get_role(br);
+      m.team = spec_.team.team_id;
+      br.align();
+    }
   }
 
   /// Encoded size of one message record, and the record itself (used as a fairness label).
   std::size_t message_record(const InFlight& f, std::uint8_t* out, bool with_count) const {
-    return put_message(f, out, with_count);
+    std::uint64_t key[2] = {0, 0};
+    std::uint64_t bad = 0;
+    pack_message(f, key, bad);
+    if (!with_count) key[0] &= ~count_mask();
+    std::memcpy(out, key, 8 * lay_.msg_words);
+    return 8 * lay_.msg_words;
   }
 
   // ---- observers used by the properties -------------------------------------------------------------
@@ -492,9 +549,168 @@ class Cluster {
   }
 
  private:
-  static constexpr std::size_t kScratch = 8 + kMaxRobots * (64 + 8) + kMaxInFlight * 32;
+  // Encodings are word-aligned bit fields: a header, a record per node (and per durable record while a
+  // crash is in the budget), a record per in-flight message. Widths follow from the spec (see
+  // build_layout); a value that does not fit is a bug, reported rather than silently aliased.
+  static constexpr std::size_t kMaxNodeWords = 5, kMaxMsgWords = 2, kMaxHeaderWords = 2;
+  static constexpr std::size_t kScratchWords = kMaxHeaderWords + kMaxRobots * (kMaxNodeWords + 1) + kMaxInFlight * kMaxMsgWords;
+  static constexpr std::size_t kScratch = 8 * kScratchWords;
 
-  std::size_t header_bytes() const { return n_ + 5u; }
+  struct Layout {
+    unsigned seq = 8, inc = 0, robot = 0, from = 0, role = 0, attempts = 0, drops = 0, dups = 0, crashes = 0,
+             partitions = 0, nmsg = 0, code = 1, rng = 0, resends = 0, retries = 0, age = 0, count = 1;
+    std::size_t header_words = 1, node_words = 1, durable_words = 1, msg_words = 1;
+  };
+
+  struct BitWriter {
+    std::uint64_t* out;
+    std::size_t word = 0;
+    unsigned pos = 0;
+    std::uint64_t acc = 0;
+    std::uint64_t bad = 0;  ///< non-zero if a value did not fit its width
+    [[gnu::always_inline]] void put(std::uint64_t v, unsigned w) {
+      bad |= w >= 64 ? 0 : v >> w;
+      if (w == 0) return;
+      acc |= v << pos;
+      if (pos + w >= 64) {
+        out[word++] = acc;
+        acc = pos ? v >> (64 - pos) : 0;
+        pos = pos + w - 64;
+      } else {
+        pos += w;
+      }
+    }
+    [[gnu::always_inline]] void align() {
+      if (pos) {
+        out[word++] = acc;
+        acc = 0;
+        pos = 0;
+      }
+    }
+  };
+  struct BitReader {
+    const std::uint8_t* in;
+    std::size_t word = 0;
+    unsigned pos = 0;
+    [[gnu::always_inline]] std::uint64_t load(std::size_t i) const {
+      std::uint64_t v;
+      std::memcpy(&v, in + 8 * i, 8);
+      return v;
+    }
+    [[gnu::always_inline]] std::uint64_t get(unsigned w) {
+      if (w == 0) return 0;
+      std::uint64_t v = load(word) >> pos;
+      if (pos + w > 64) v |= load(word + 1) << (64 - pos);
+      pos += w;
+      if (pos >= 64) {
+        ++word;
+        pos -= 64;
+      }
+      return w == 64 ? v : v & ((std::uint64_t{1} << w) - 1);
+    }
+    void align() {
+      if (pos) {
+        ++word;
+        pos = 0;
+      }
+    }
+  };
+
+  static unsigned bits_for(std::uint64_t max_value) {
+    return max_value == 0 ? 0u : static_cast<unsigned>(64 - __builtin_clzll(max_value));
+  }
+  void build_layout() {
+    const Bounds& b = spec_.bounds;
+    const TeamConfig& t = spec_.team;
+    Layout& L = lay_;
+    // Lamport values are renamed so that every gap is at most two, starting from 0 (rename_lamport):
+    // the largest is at most twice the number of distinct values a World holds.
+    L.seq = bits_for(2u * (5u * n_ + 2u * kMaxInFlight + 1u));
+    L.inc = bits_for(b.crashes);  // every crash adds one incarnation to one robot
+    L.robot = bits_for(n_);       // 0..n-1, n = none
+    L.from = bits_for(n_ - 1u);
+    L.role = bits_for(t.roles);   // 0..roles-1, roles = none
+    L.attempts = bits_for(b.attempts);
+    L.drops = bits_for(b.drops);
+    L.dups = bits_for(b.dups);
+    L.crashes = bits_for(b.crashes);
+    L.partitions = bits_for(b.partitions);
+    L.nmsg = bits_for(kMaxInFlight);
+    const bool bounded = b.timing == TimingModel::bounded;
+    L.code = bounded ? 8u : b.timing == TimingModel::ordered_timers ? bits_for(n_) : 1u;
+    L.rng = bounded ? 32u : 0u;
+    L.resends = bits_for(t.timing.max_resends);
+    L.retries = bits_for(t.timing.lock_retries);
+    L.age = bounded ? bits_for(b.max_delay) : 0u;
+    L.count = bits_for(1u + b.dups);
+    const std::size_t attempt = L.seq + L.inc + L.robot;
+    const std::size_t header = n_ * L.attempts + L.drops + L.dups + L.crashes + L.partitions + L.nmsg;
+    const std::size_t node = L.code + 2 * attempt + L.seq + L.rng + L.inc + n_ + 2 * L.role + 3 + L.resends + L.retries + 3 +
+                             n_ * L.role;
+    const std::size_t durable = L.inc + 2 * attempt + 1;
+    const std::size_t msg = L.count + 4 + 2 * L.from + L.inc + attempt + L.role + 2 + L.seq + L.age + n_ * L.role;
+    auto words = [](std::size_t bits) { return bits == 0 ? std::size_t{1} : (bits + 63) / 64; };
+    L.header_words = words(header);
+    L.node_words = words(node);
+    L.durable_words = words(durable);
+    L.msg_words = words(msg);
+    if (L.header_words > kMaxHeaderWords || L.node_words > kMaxNodeWords || L.msg_words > kMaxMsgWords)
+      throw std::invalid_argument("the explorer's state encoding cannot hold this configuration");
+  }
+  std::uint64_t count_mask() const { return (std::uint64_t{1} << lay_.count) - 1; }
+
+  [[gnu::always_inline]] std::uint64_t role_code(RoleId r, std::uint64_t& bad) const {
+    if (r == kNoRole) return spec_.team.roles;
+    bad |= r >= spec_.team.roles ? 1u : 0u;
+    return r;
+  }
+  [[gnu::always_inline]] RoleId get_role(BitReader& br) const {
+    const auto v = static_cast<RoleId>(br.get(lay_.role));
+    return v == spec_.team.roles ? kNoRole : v;
+  }
+  [[gnu::always_inline]] void put_attempt(BitWriter& bw, const Attempt& a) const {
+    bw.put(a.seq, lay_.seq);
+    bw.put(a.incarnation, lay_.inc);
+    bw.put(a.initiator == kNoRobot ? n_ : a.initiator, lay_.robot);
+    bw.bad |= a.initiator != kNoRobot && a.initiator >= n_ ? 1u : 0u;
+  }
+  [[gnu::always_inline]] void get_attempt(BitReader& br, Attempt& a) const {
+    a.seq = static_cast<std::uint32_t>(br.get(lay_.seq));
+    a.incarnation = static_cast<std::uint16_t>(br.get(lay_.inc));
+    const auto i = static_cast<RobotId>(br.get(lay_.robot));
+    a.initiator = i == n_ ? kNoRobot : i;
+  }
+  // One message as msg_words words; the count is the lowest field of word 0, and messages are ordered
+  // by comparing the last word first, so that the count is the least significant part of the order.
+  [[gnu::always_inline]] void pack_message(const InFlight& f, std::uint64_t* key, std::uint64_t& bad) const {
+    const Layout& L = lay_;
+    const Message& m = f.msg;
+    BitWriter bw{key};
+    bw.put(f.count, L.count);
+    bw.put(static_cast<std::uint8_t>(m.type), 4);
+    bw.put(m.from, L.from);
+    bw.put(m.to, L.from);
+    bw.put(m.sender_incarnation, L.inc);
+    put_attempt(bw, m.attempt);
+    bw.put(role_code(m.role, bw.bad), L.role);
+    bw.put(m.detail, 2);
+    bw.put(m.hint_seq, L.seq);
+    bw.put(f.age, L.age);
+    for (RobotId j = 0; j < n_; ++j) bw.put(role_code(m.plan[j], bw.bad), L.role);
+    bw.align();
+    if (L.msg_words == 2 && bw.word == 1) key[1] = 0;
+    bad |= bw.bad;
+  }
+  bool key_less(const std::uint64_t* a, const std::uint64_t* b) const {
+    for (std::size_t j = lay_.msg_words; j-- > 0;)
+      if (a[j] != b[j]) return a[j] < b[j];
+    return false;
+  }
+  bool key_same_message(const std::uint64_t* a, const std::uint64_t* b) const {
+    for (std::size_t j = lay_.msg_words; j-- > 1;)
+      if (a[j] != b[j]) return false;
+    return ((a[0] ^ b[0]) & ~count_mask()) == 0;
+  }
 
   static std::uint64_t seed_for(RobotId r, unsigned incarnation) {
     return 0x5EED0000ull + (std::uint64_t{incarnation} << 8) + r;
@@ -647,7 +863,7 @@ class Cluster {
   // Lamport numbers matter only through their order, equality and "+1": renaming them by an
   // order-preserving map that keeps 0 and shrinks every gap of two or more to exactly two preserves
   // every comparison the code makes now and after one increment (one step adds at most one).
-  void rename_lamport(World& w) const {
+  bool rename_lamport(World& w) const {
     {
       // Fast path: every value below 64 and no gap of more than two: already canonical.
       std::uint64_t bits = 1, big = 0;
@@ -670,7 +886,7 @@ class Cluster {
         const int top = 63 - __builtin_clzll(bits);
         const std::uint64_t below = top >= 63 ? ~0ull : (std::uint64_t{1} << (top + 1)) - 1;
         const std::uint64_t holes = ~bits & below;
-        if ((holes & (holes >> 1)) == 0) return;  // no two missing values in a row
+        if ((holes & (holes >> 1)) == 0) return false;  // no two missing values in a row
       }
     }
     std::uint32_t vals[4 * kMaxRobots + 4 * kMaxRobots + 2 * kMaxInFlight + 1];
@@ -692,7 +908,7 @@ class Cluster {
     // Fast path: already canonical (every gap 1 or 2 from 0).
     bool canonical = true;
     for (std::size_t k = 1; k < nv && canonical; ++k) canonical = vals[k] - vals[k - 1] <= 2;
-    if (canonical) return;
+    if (canonical) return false;
     std::uint32_t mapped[sizeof(vals) / sizeof(vals[0])];
     mapped[0] = 0;
     for (std::size_t k = 1; k < nv; ++k) mapped[k] = mapped[k - 1] + std::min<std::uint32_t>(vals[k] - vals[k - 1], 2);
@@ -711,6 +927,7 @@ class Cluster {
       map(w.net[i].msg.attempt.seq);
       map(w.net[i].msg.hint_seq);
     }
+    return true;
   }
 
   void compact_ranks(World& w) const {
@@ -734,18 +951,18 @@ class Cluster {
       return;
     }
     if (w.nmsg < 2) return;
-    std::uint8_t rec[kMaxInFlight][40];
+    std::uint64_t key[kMaxInFlight][2];
     std::uint8_t idx[kMaxInFlight];
+    std::uint64_t bad = 0;  // encode() reports it
     for (std::size_t i = 0; i < w.nmsg; ++i) {
-      put_message(w.net[i], rec[i], false);
+      pack_message(w.net[i], key[i], bad);
       idx[i] = static_cast<std::uint8_t>(i);
     }
-    const std::size_t len = msg_bytes_ - 1;
     // Insertion sort: the network is small and usually nearly sorted.
     for (std::size_t i = 1; i < w.nmsg; ++i) {
       const std::uint8_t x = idx[i];
       std::size_t j = i;
-      while (j > 0 && std::memcmp(rec[idx[j - 1]], rec[x], len) > 0) {
+      while (j > 0 && key_less(key[x], key[idx[j - 1]])) {
         idx[j] = idx[j - 1];
         --j;
       }
@@ -754,8 +971,7 @@ class Cluster {
     bool ordered = true;
     for (std::size_t i = 0; i < w.nmsg; ++i) ordered = ordered && idx[i] == i;
     bool duplicates = false;
-    for (std::size_t i = 1; i < w.nmsg && !duplicates; ++i)
-      duplicates = std::memcmp(rec[idx[i]], rec[idx[i - 1]], len) == 0;
+    for (std::size_t i = 1; i < w.nmsg && !duplicates; ++i) duplicates = key_same_message(key[idx[i]], key[idx[i - 1]]);
     if (ordered && !duplicates) return;
     // Permute (and merge) through raw storage: default-constructing a World-sized array per step costs.
     alignas(InFlight) unsigned char raw[kMaxInFlight * sizeof(InFlight)];
@@ -763,7 +979,7 @@ class Cluster {
     std::size_t out = 0;
     for (std::size_t i = 0; i < w.nmsg; ++i) {
       const InFlight& f = w.net[idx[i]];
-      if (out > 0 && std::memcmp(rec[idx[i]], rec[idx[i - 1]], len) == 0) {
+      if (out > 0 && key_same_message(key[idx[i]], key[idx[i - 1]])) {
         tmp[out - 1].count = static_cast<std::uint8_t>(tmp[out - 1].count + f.count);
         continue;
       }
@@ -773,119 +989,175 @@ class Cluster {
     w.nmsg = static_cast<std::uint8_t>(out);
   }
 
-  // ---- byte encoding ----------------------------------------------------------------------------
+  // ---- encoding ---------------------------------------------------------------------------------
 
-  static std::uint8_t lo8(std::uint32_t v) { return static_cast<std::uint8_t>(v); }
-  static std::size_t put_attempt(std::uint8_t* out, std::size_t i, const Attempt& a) {
-    out[i++] = lo8(a.seq);
-    out[i++] = lo8(a.incarnation);
-    out[i++] = a.initiator;
-    return i;
+  void pack_header(const World& w, BitWriter& bw) const {
+    const Layout& L = lay_;
+    for (RobotId r = 0; r < n_; ++r) bw.put(w.attempts_left[r], L.attempts);
+    bw.put(w.drops_left, L.drops);
+    bw.put(w.dups_left, L.dups);
+    bw.put(w.crashes_left, L.crashes);
+    bw.put(w.partitions_left, L.partitions);
+    bw.put(w.nmsg, L.nmsg);
+    bw.align();
   }
-  static std::size_t get_attempt(const std::uint8_t* in, std::size_t i, Attempt& a) {
-    a.seq = in[i++];
-    a.incarnation = in[i++];
-    a.initiator = in[i++];
-    return i;
+  void pack_node(const World& w, RobotId r, BitWriter& bw) const {
+    const Layout& L = lay_;
+    const bool bounded = spec_.bounds.timing == TimingModel::bounded;
+    const NodeState& s = w.node[r];
+    std::uint64_t code = 0;
+    if (s.deadline != kNever) {
+      if (bounded) code = static_cast<std::uint64_t>(s.deadline / spec_.bounds.quantum_us + 1);
+      else if (spec_.bounds.timing == TimingModel::ordered_timers) code = w.timer_rank[r];
+      else code = 1;
+    }
+    bw.put(code, L.code);
+    put_attempt(bw, s.attempt);
+    put_attempt(bw, s.last_decided);
+    bw.put(s.seq, L.seq);
+    if (bounded) bw.put(s.rng, L.rng);
+    bw.put(s.incarnation, L.inc);
+    bw.put(s.acks, n_);
+    bw.put(role_code(s.role, bw.bad), L.role);
+    bw.put(role_code(s.role_before, bw.bad), L.role);
+    bw.put(static_cast<std::uint8_t>(s.phase), 3);
+    bw.put(s.resends, L.resends);
+    bw.put(s.retries_left, L.retries);
+    bw.put(s.flags, 3);
+    for (RobotId k = 0; k < n_; ++k) bw.put(role_code(s.plan[k], bw.bad), L.role);
+    bw.align();
   }
-  static std::uint32_t get32(const std::uint8_t* p) {
-    return std::uint32_t{p[0]} | (std::uint32_t{p[1]} << 8) | (std::uint32_t{p[2]} << 16) | (std::uint32_t{p[3]} << 24);
+  void pack_durable(const World& w, RobotId r, BitWriter& bw) const {
+    const Durable& d = w.durable[r];
+    bw.put(d.incarnation, lay_.inc);
+    put_attempt(bw, d.promised);
+    put_attempt(bw, d.last_decided);
+    bw.put(d.last_committed ? 1 : 0, 1);
+    bw.align();
   }
 
-  std::size_t put_message(const InFlight& f, std::uint8_t* out, bool with_count) const {
-    const Message& m = f.msg;
-    std::size_t i = 0;
-    out[i++] = static_cast<std::uint8_t>(m.type);
-    out[i++] = m.from;
-    out[i++] = m.to;
-    out[i++] = lo8(m.sender_incarnation);
-    i = put_attempt(out, i, m.attempt);
-    out[i++] = m.role;
-    out[i++] = m.detail;
-    out[i++] = lo8(m.hint_seq);
-    out[i++] = f.age;
-    for (RobotId k = 0; k < n_; ++k) out[i++] = m.plan[k];
-    if (with_count) out[i++] = f.count;
-    return i;
-  }
-  std::size_t get_message(const std::uint8_t* in, std::size_t i, InFlight& f) const {
-    Message& m = f.msg;
-    m = Message{};
-    m.type = static_cast<MsgType>(in[i++]);
-    m.from = in[i++];
-    m.to = in[i++];
-    m.sender_incarnation = in[i++];
-    i = get_attempt(in, i, m.attempt);
-    m.role = in[i++];
-    m.detail = in[i++];
-    m.hint_seq = in[i++];
-    f.age = in[i++];
-    for (RobotId k = 0; k < n_; ++k) m.plan[k] = in[i++];
-    f.count = in[i++];
-    m.team = spec_.team.team_id;
-    return i;
+  // The record of a successor from its parent's record: only the header, the stepping robot's records
+  // and the changed messages are packed anew; the rest is copied. Valid when nothing outside the actor
+  // and the network changed (apply_encoded decides). Returns false when the merge meets two copies of
+  // one message (never expected: the caller then takes the full path, whose merge rule is the model's).
+  bool encode_delta(const World& parent, const std::uint8_t* prec, const World& w, const Action& a, RobotId actor,
+                    std::uint8_t* out, std::size_t& len) const {
+    const Layout& L = lay_;
+    std::uint64_t words[kScratchWords];
+    BitWriter hw{words};
+    pack_header(w, hw);
+    std::uint64_t bad = hw.bad;
+    std::size_t at = L.header_words;
+    const std::size_t nodes = n_ * L.node_words + (w.crashes_left > 0 ? n_ * L.durable_words : 0);
+    std::memcpy(words + at, prec + 8 * L.header_words, 8 * nodes);
+    if (actor != kNoRobot) {
+      BitWriter nw{words + at + actor * L.node_words};
+      pack_node(w, actor, nw);
+      bad |= nw.bad;
+      if (w.crashes_left > 0) {
+        BitWriter dw{words + at + n_ * L.node_words + actor * L.durable_words};
+        pack_durable(w, actor, dw);
+        bad |= dw.bad;
+      }
+    }
+    at += nodes;
+    // The parent's messages (sorted), with the acted-on entry changed; then the new ones, sorted.
+    const std::uint8_t* pm = prec + 8 * at;
+    const std::size_t mw = L.msg_words;
+    std::size_t base = parent.nmsg;
+    const bool on_message = a.kind == ActionKind::deliver || a.kind == ActionKind::drop || a.kind == ActionKind::duplicate;
+    std::uint64_t changed[2] = {0, 0};
+    bool removed = false;
+    if (on_message) {
+      std::memcpy(changed, pm + 8 * mw * a.arg, 8 * mw);
+      const std::uint64_t c = changed[0] & count_mask();
+      if (a.kind == ActionKind::duplicate) {
+        changed[0] = (changed[0] & ~count_mask()) | (c + 1);
+        bad |= (c + 1) >> L.count;
+      } else if (c > 1) {
+        changed[0] = (changed[0] & ~count_mask()) | (c - 1);
+      } else {
+        removed = true;
+        --base;
+      }
+    }
+    std::uint64_t fresh[kMaxInFlight][2];
+    std::size_t nfresh = 0;
+    for (std::size_t k = base; k < w.nmsg; ++k) {
+      std::uint64_t key[2] = {0, 0};
+      pack_message(w.net[k], key, bad);
+      std::size_t j = nfresh++;
+      while (j > 0 && key_less(key, fresh[j - 1])) {
+        fresh[j][0] = fresh[j - 1][0];
+        fresh[j][1] = fresh[j - 1][1];
+        --j;
+      }
+      fresh[j][0] = key[0];
+      fresh[j][1] = key[1];
+    }
+    std::size_t f = 0;
+    std::uint64_t old[2] = {0, 0};
+    for (std::size_t j = 0; j < parent.nmsg; ++j) {
+      if (on_message && j == a.arg) {
+        if (removed) continue;
+        old[0] = changed[0];
+        old[1] = changed[1];
+      } else {
+        std::memcpy(old, pm + 8 * mw * j, 8 * mw);
+      }
+      while (f < nfresh && key_less(fresh[f], old)) {
+        if (f > 0 && key_same_message(fresh[f], fresh[f - 1])) return false;
+        std::memcpy(words + at, fresh[f++], 8 * mw);
+        at += mw;
+      }
+      if (f < nfresh && key_same_message(fresh[f], old)) return false;
+      if (f > 0 && key_same_message(fresh[f - 1], old)) return false;
+      std::memcpy(words + at, old, 8 * mw);
+      at += mw;
+    }
+    for (; f < nfresh; ++f) {
+      if (f > 0 && key_same_message(fresh[f], fresh[f - 1])) return false;
+      std::memcpy(words + at, fresh[f], 8 * mw);
+      at += mw;
+    }
+    if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
+    std::memcpy(out, words, 8 * at);
+    len = 8 * at;
+    return true;
   }
 
   std::size_t encode_plain(const World& w, std::uint8_t* out) const {
-    std::size_t i = 0;
-    for (RobotId r = 0; r < n_; ++r) out[i++] = w.attempts_left[r];
-    out[i++] = w.drops_left;
-    out[i++] = w.dups_left;
-    out[i++] = w.crashes_left;
-    out[i++] = w.partitions_left;
-    out[i++] = w.nmsg;
-    const bool bounded = spec_.bounds.timing == TimingModel::bounded;
-    for (RobotId r = 0; r < n_; ++r) {
-      const NodeState& s = w.node[r];
-      std::uint8_t code = 0;
-      if (s.deadline != kNever) {
-        if (bounded) code = static_cast<std::uint8_t>(s.deadline / spec_.bounds.quantum_us + 1);
-        else if (spec_.bounds.timing == TimingModel::ordered_timers) code = w.timer_rank[r];
-        else code = 1;
-      }
-      out[i++] = code;
-      i = put_attempt(out, i, s.attempt);
-      i = put_attempt(out, i, s.last_decided);
-      out[i++] = lo8(s.seq);
-      if (bounded)
-        for (int b = 0; b < 4; ++b) out[i++] = static_cast<std::uint8_t>(s.rng >> (8 * b));
-      out[i++] = lo8(s.incarnation);
-      out[i++] = static_cast<std::uint8_t>(s.acks);
-      out[i++] = static_cast<std::uint8_t>(s.acks >> 8);
-      out[i++] = s.role;
-      out[i++] = s.role_before;
-      out[i++] = static_cast<std::uint8_t>(s.phase);
-      out[i++] = s.resends;
-      out[i++] = s.retries_left;
-      out[i++] = s.flags;
-      for (RobotId k = 0; k < n_; ++k) out[i++] = s.plan[k];
-    }
-    if (w.crashes_left > 0) {
-      for (RobotId r = 0; r < n_; ++r) {
-        const Durable& d = w.durable[r];
-        out[i++] = lo8(d.incarnation);
-        i = put_attempt(out, i, d.promised);
-        i = put_attempt(out, i, d.last_decided);
-        out[i++] = d.last_committed ? 1 : 0;
-      }
-    }
+    const Layout& L = lay_;
+    std::uint64_t words[kScratchWords];
+    BitWriter bw{words};
+    pack_header(w, bw);
+    for (RobotId r = 0; r < n_; ++r) pack_node(w, r, bw);
+    if (w.crashes_left > 0)
+      for (RobotId r = 0; r < n_; ++r) pack_durable(w, r, bw);
+    std::size_t at = bw.word;
+    std::uint64_t bad = bw.bad;
     if (perms_.empty() || spec_.bounds.fifo) {
-      for (std::size_t k = 0; k < w.nmsg; ++k) i += put_message(w.net[k], out + i, true);
+      for (std::size_t k = 0; k < w.nmsg; ++k) {
+        pack_message(w.net[k], words + at, bad);
+        at += L.msg_words;
+      }
     } else {
       // A role permutation reorders the (content-sorted) network: sort the records here.
-      std::uint8_t rec[kMaxInFlight][40];
+      std::uint64_t key[kMaxInFlight][2];
       std::uint8_t idx[kMaxInFlight];
       for (std::size_t k = 0; k < w.nmsg; ++k) {
-        put_message(w.net[k], rec[k], true);
+        pack_message(w.net[k], key[k], bad);
         idx[k] = static_cast<std::uint8_t>(k);
       }
-      std::sort(idx, idx + w.nmsg, [&](std::uint8_t a, std::uint8_t b) { return std::memcmp(rec[a], rec[b], msg_bytes_) < 0; });
+      std::sort(idx, idx + w.nmsg, [&](std::uint8_t a, std::uint8_t b) { return key_less(key[a], key[b]); });
       for (std::size_t k = 0; k < w.nmsg; ++k) {
-        std::memcpy(out + i, rec[idx[k]], msg_bytes_);
-        i += msg_bytes_;
+        std::memcpy(words + at, key[idx[k]], 8 * L.msg_words);
+        at += L.msg_words;
       }
     }
-    return i;
+    if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
+    std::memcpy(out, words, 8 * at);
+    return 8 * at;
   }
 
   // ---- symmetry -----------------------------------------------------------------------------------
@@ -923,8 +1195,8 @@ class Cluster {
 
   ClusterSpec spec_;
   std::uint8_t n_ = 0;
-  std::size_t node_bytes_ = 0;
-  std::size_t msg_bytes_ = 0;
+  Layout lay_{};
+  bool delta_ok_ = false;  ///< apply_encoded may build records from the parent's (see there)
   std::vector<std::array<RoleId, 256>> perms_;
 };
 
