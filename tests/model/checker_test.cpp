@@ -2,6 +2,8 @@
 // expected property and a shortest trace, traces that replay, and agreement between search modes.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "mutants.hpp"
 #include "roleswap/model/report.hpp"
 
@@ -176,6 +178,73 @@ TEST(ModelModes, SymmetryAgreesWithUnreduced) {
   }
 }
 
+TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
+  // --check-determinism re-executes every step twice: once more on the explorer's fast path (records
+  // built from the parent's) and once on the reference path (apply + encode); all three must agree.
+  struct Case {
+    Variant v;
+    std::uint8_t drops, dups, crashes, partitions;
+    TimingModel timing;
+  };
+  for (const Case& k : {Case{Variant::hardened, 1, 0, 0, 0, TimingModel::async}, Case{Variant::hardened, 0, 1, 0, 0, TimingModel::async},
+                        Case{Variant::hardened, 0, 0, 1, 0, TimingModel::async}, Case{Variant::paper_rollback, 1, 1, 0, 1, TimingModel::async},
+                        Case{Variant::paper_resend, 0, 1, 1, 0, TimingModel::bounded},
+                        Case{Variant::hardened, 0, 0, 0, 0, TimingModel::ordered_timers}}) {
+    ClusterSpec s = small(k.v, k.v == Variant::hardened && k.crashes ? 2 : 3);
+    s.bounds.drops = k.drops;
+    s.bounds.dups = k.dups;
+    s.bounds.crashes = k.crashes;
+    s.bounds.partitions = k.partitions;
+    s.bounds.timing = k.timing;
+    SearchOptions det;
+    det.check_determinism = true;
+    det.liveness = false;
+    det.max_states = 60'000;
+    SearchOptions plain = det;
+    plain.check_determinism = false;
+    const auto a = check(s, det), b = check(s, plain);
+    EXPECT_EQ(verdict_of(a, Property::determinism) == Verdict::violated, false) << to_string(k.v);
+    EXPECT_EQ(a.states, b.states) << to_string(k.v);
+    EXPECT_EQ(a.transitions, b.transitions) << to_string(k.v);
+  }
+}
+
+TEST(ModelModes, CompactionKeepsCountsVerdictsAndTraces) {
+  for (Variant v : {Variant::hardened, Variant::paper_resend, Variant::paper_rollback}) {
+    ClusterSpec s = small(v, 3);
+    s.bounds.drops = 1;
+    SearchOptions plain;
+    plain.liveness = false;
+    SearchOptions compact = plain;
+    compact.compact = true;
+    const auto a = check(s, plain), b = check(s, compact);
+    EXPECT_EQ(a.states, b.states) << to_string(v);
+    EXPECT_LE(b.bytes_per_state, 16.0) << to_string(v);
+    EXPECT_EQ(b.trace_bytes_per_state, 0.0);
+    for (Property p : {Property::S1, Property::S2, Property::S3, Property::deadlock}) {
+      ASSERT_EQ(verdict_of(a, p), verdict_of(b, p)) << to_string(v) << " " << to_string(p);
+      if (verdict_of(b, p) != Verdict::violated) continue;
+      // The rebuilt trace is the same shortest one, and it replays.
+      EXPECT_EQ(a.find(p)->witness->steps, b.find(p)->witness->steps) << to_string(v) << " " << to_string(p);
+      if (p != Property::deadlock) expect_replays<Node>(s, b, p);
+    }
+  }
+}
+
+TEST(ModelModes, StopAtFirstGivesTheShortestTrace) {
+  const auto s = small(Variant::paper_rollback, 3);
+  SearchOptions opt;
+  opt.stop_at_first = true;
+  const auto full = check(s), first = check(s, opt);
+  EXPECT_EQ(first.verdict, Verdict::violated);
+  EXPECT_FALSE(first.complete);
+  EXPECT_LT(first.states, full.states);
+  ASSERT_EQ(verdict_of(first, Property::S1), Verdict::violated);
+  EXPECT_EQ(first.find(Property::S1)->witness->steps.size(), full.find(Property::S1)->witness->steps.size());
+  EXPECT_EQ(verdict_of(first, Property::L1), Verdict::incomplete);  // never "holds" on a cut-short search
+  expect_replays<Node>(s, first, Property::S1);
+}
+
 TEST(ModelModes, RandomWalksFindPaperViolation) {
   SearchOptions opt;
   opt.search = SearchKind::random;
@@ -209,8 +278,32 @@ TEST(ModelMutants, IgnoreSequenceNumbers) {
 TEST(ModelMutants, AcceptSecondLock) {
   // With two robots the hardened core tolerates this mutant (every decision needs every robot's
   // acknowledgement within one attempt, and a second attempt cannot collect them while the first is
-  // running); catching it needs three robots and two initiators, a run too long for the unit suite.
-  GTEST_SKIP() << "needs 3 robots x 2 initiators: run roleswap-check on the mutant build (see docs/verification.md)";
+  // running). With three robots and two initiators: robot 2, released by attempt A, takes B's lock
+  // (the mutant), B is refused by the busy initiator of A and aborts, so robot 2 goes back to the role
+  // it held when B locked it, none; A's COMMIT is then refused as another attempt's and the team goes
+  // quiet with a role unheld (S2; without repair, which would hide it). The violation is deep (about
+  // 21 steps) and the two-initiator space too big for a breadth-first search in the unit suite, so
+  // this test searches depth-first, stops at the first violation, in compaction mode: the trace is a
+  // real, replayable one but not a shortest one.
+  ClusterSpec s = small(Variant::hardened, 3, /*initiators=*/0b011);
+  s.team.timing.auto_repair = false;
+  Assignment p;  // one proposal, [0 2 1], for both initiators: robots 1 and 2 each let go of a role
+  p[0] = 0;
+  p[1] = 2;
+  p[2] = 1;
+  s.proposals = {p};
+  SearchOptions opt;
+  opt.stop_at_first = true;
+  opt.compact = true;
+  opt.liveness = false;
+  opt.max_states = 4'000'000;
+  opt.search = SearchKind::dfs;
+  const auto r = check<mutants::AcceptSecondLock>(s, opt);
+  std::string all;
+  for (const auto& o : r.properties) all += std::string(to_string(o.property)) + "=" + to_string(o.verdict) + " ";
+  ASSERT_EQ(verdict_of(r, Property::S2), Verdict::violated) << all;
+  EXPECT_EQ(r.find(Property::S2)->witness->steps.size(), 24u);
+  expect_replays<mutants::AcceptSecondLock>(s, r, Property::S2);
 }
 
 TEST(ModelMutants, RevertOnTimerAfterRelease) {
