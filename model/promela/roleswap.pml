@@ -30,8 +30,13 @@ chan link[N * N] = [4] of { mtype, byte, byte, byte, byte, byte };
 
 byte role[N];
 
-#define SEND(f, t, ty, r, d) link[(f) * N + (t)] ! ty, r, plan[0], plan[1], plan[2], d
-#define ROOM(f, t) nfull(link[(f) * N + (t)])
+/* Scratch for one received message: hidden (not part of the state), which is safe because every use
+ * is inside one atomic step that cannot block (each guard checks the room its sends need). */
+hidden mtype rx_type;
+hidden byte rx_role, rx_p0, rx_p1, rx_p2, rx_detail, rx_from;
+
+#define SEND(f, to, ty, rl, dt) link[(f) * N + (to)] ! ty, rl, plan[0], plan[1], plan[2], dt
+#define ROOM(f, to) nfull(link[(f) * N + (to)])
 
 proctype monitor() {
   assert((role[0] == NONE || (role[0] != role[1] && role[0] != role[2])) &&
@@ -46,8 +51,6 @@ proctype initiator() {
   byte acks, resends, role_before;
   byte plan[N];
   bit decided = 0, committed = 0;   /* the recorded decision of the attempt (hardened) */
-  mtype t;
-  byte r, q0, q1, q2, d, j;
 
 end:
   do
@@ -67,19 +70,19 @@ end:
   /* a reply from robot j */
   :: atomic { (nempty(link[1 * N + 0]) || nempty(link[2 * N + 0])) && ROOM(0, 1) && ROOM(0, 2) ->
        if
-       :: link[1 * N + 0] ? t, r, q0, q1, q2, d -> j = 1
-       :: link[2 * N + 0] ? t, r, q0, q1, q2, d -> j = 2
+       :: link[1 * N + 0] ? rx_type, rx_role, rx_p0, rx_p1, rx_p2, rx_detail -> rx_from = 1
+       :: link[2 * N + 0] ? rx_type, rx_role, rx_p0, rx_p1, rx_p2, rx_detail -> rx_from = 2
        fi;
 #ifdef HARDENED
        if
-       :: t == ACKSWAP && phase == IDLE ->
+       :: rx_type == ACKSWAP && phase == IDLE ->
           /* a question about an attempt no longer running: answer with the recorded decision */
           if
-          :: decided && committed -> SEND(0, j, COMMIT, NONE, 1)
-          :: else -> SEND(0, j, ABORT, NONE, 1)
+          :: decided && committed -> SEND(0, rx_from, COMMIT, NONE, 1)
+          :: else -> SEND(0, rx_from, ABORT, NONE, 1)
           fi
-       :: t == ACKLOCK && phase == LOCKING && (acks & (1 << j)) == 0 ->
-          acks = acks | (1 << j);
+       :: rx_type == ACKLOCK && phase == LOCKING && (acks & (1 << rx_from)) == 0 ->
+          acks = acks | (1 << rx_from);
           if
           :: acks == ALL ->
              acks = 1; resends = 0; role_before = role[0];
@@ -89,13 +92,13 @@ end:
              armed = 1
           :: else -> skip
           fi
-       :: t == NACK && phase == LOCKING ->
+       :: rx_type == NACK && phase == LOCKING ->
           SEND(0, 1, ABORT, NONE, 0); SEND(0, 2, ABORT, NONE, 0);
           phase = IDLE; armed = 0
-       :: t == ACKSWAP && phase == COMMITTING -> SEND(0, j, COMMIT, NONE, 1)
-       :: t == ACKSWAP && phase == ROLLING_BACK -> SEND(0, j, ABORT, NONE, 1)
-       :: t == ACKSWAP && phase == SWAPPING && (acks & (1 << j)) == 0 ->
-          acks = acks | (1 << j);
+       :: rx_type == ACKSWAP && phase == COMMITTING -> SEND(0, rx_from, COMMIT, NONE, 1)
+       :: rx_type == ACKSWAP && phase == ROLLING_BACK -> SEND(0, rx_from, ABORT, NONE, 1)
+       :: rx_type == ACKSWAP && phase == SWAPPING && (acks & (1 << rx_from)) == 0 ->
+          acks = acks | (1 << rx_from);
           if
           :: acks == ALL ->   /* decide: commit */
              decided = 1; committed = 1; role[0] = plan[0]; phase = COMMITTING; acks = 1; resends = 0;
@@ -103,15 +106,15 @@ end:
              armed = 1
           :: else -> skip
           fi
-       :: (t == ACKCOMMIT && phase == COMMITTING || t == ACKABORT && phase == ROLLING_BACK) && (acks & (1 << j)) == 0 ->
-          acks = acks | (1 << j);
+       :: (rx_type == ACKCOMMIT && phase == COMMITTING || rx_type == ACKABORT && phase == ROLLING_BACK) && (acks & (1 << rx_from)) == 0 ->
+          acks = acks | (1 << rx_from);
           if :: acks == ALL -> phase = IDLE; armed = 0 :: else -> skip fi
        :: else -> skip   /* refused */
        fi
 #else
        if
-       :: t == ACKLOCK && phase == LOCKING && (acks & (1 << j)) == 0 ->
-          acks = acks | (1 << j);
+       :: rx_type == ACKLOCK && phase == LOCKING && (acks & (1 << rx_from)) == 0 ->
+          acks = acks | (1 << rx_from);
           if
           :: acks == ALL ->   /* the paper: take the new role at once */
              acks = 1; resends = 0; role_before = role[0]; role[0] = plan[0]; phase = SWAPPING;
@@ -119,8 +122,8 @@ end:
              armed = 1
           :: else -> skip
           fi
-       :: t == ACKSWAP && phase == SWAPPING && (acks & (1 << j)) == 0 ->
-          acks = acks | (1 << j);
+       :: rx_type == ACKSWAP && phase == SWAPPING && (acks & (1 << rx_from)) == 0 ->
+          acks = acks | (1 << rx_from);
           if :: acks == ALL -> phase = IDLE; armed = 0 :: else -> skip fi
        :: else -> skip
        fi
@@ -172,19 +175,17 @@ proctype participant(byte me) {
   bit armed = 0, accepted = 0, applied = 0;
   byte role_before, mine;   /* mine: the role the SWAP's plan gives this robot */
   byte plan[N];             /* unused here; SEND names it */
-  mtype t;
-  byte r, q0, q1, q2, d;
 
 end:
   do
   :: atomic { nempty(link[0 * N + me]) && ROOM(me, 0) ->
-       link[0 * N + me] ? t, r, q0, q1, q2, d;
+       link[0 * N + me] ? rx_type, rx_role, rx_p0, rx_p1, rx_p2, rx_detail;
        if
-       :: me == 1 -> mine = q1
-       :: else -> mine = q2
+       :: me == 1 -> mine = rx_p1
+       :: else -> mine = rx_p2
        fi;
        if
-       :: t == LOCK ->
+       :: rx_type == LOCK ->
           if
           :: (phase == LOCKED || phase == RELEASED) && accepted ->
              if :: phase == LOCKED -> SEND(me, 0, ACKLOCK, role[me], 0) :: else -> skip fi
@@ -196,7 +197,7 @@ end:
              SEND(me, 0, ACKLOCK, role[me], 0)
           :: else -> skip
           fi
-       :: t == SWAP ->
+       :: rx_type == SWAP ->
           if
 #ifdef HARDENED
           :: phase == RELEASED -> SEND(me, 0, ACKSWAP, NONE, 0)   /* duplicate: our ACKSWAP was lost */
@@ -212,24 +213,24 @@ end:
           :: else -> skip
           fi
 #ifdef HARDENED
-       :: t == COMMIT || t == ABORT ->
+       :: rx_type == COMMIT || rx_type == ABORT ->
           if
           :: phase == IDLE && accepted && applied ->   /* already applied: acknowledge again */
              if
-             :: t == COMMIT -> SEND(me, 0, ACKCOMMIT, NONE, 0)
-             :: t == ABORT && d -> SEND(me, 0, ACKABORT, NONE, 0)
+             :: rx_type == COMMIT -> SEND(me, 0, ACKCOMMIT, NONE, 0)
+             :: rx_type == ABORT && rx_detail -> SEND(me, 0, ACKABORT, NONE, 0)
              :: else -> skip
              fi
-          :: t == COMMIT && phase == RELEASED ->
+          :: rx_type == COMMIT && phase == RELEASED ->
              role[me] = mine; phase = IDLE; armed = 0; applied = 1;
              SEND(me, 0, ACKCOMMIT, NONE, 0)
-          :: t == ABORT && (phase == LOCKED || phase == RELEASED) ->
+          :: rx_type == ABORT && (phase == LOCKED || phase == RELEASED) ->
              role[me] = role_before; phase = IDLE; armed = 0; applied = 1;
-             if :: d -> SEND(me, 0, ACKABORT, NONE, 0) :: else -> skip fi
+             if :: rx_detail -> SEND(me, 0, ACKABORT, NONE, 0) :: else -> skip fi
           :: else -> skip
           fi
 #else
-       :: t == ABORT ->
+       :: rx_type == ABORT ->
           if
           :: phase == IDLE && accepted && applied ->   /* the roll-back reaches a robot that took its SWAP */
              applied = 0; role[me] = role_before
