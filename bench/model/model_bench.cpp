@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 #include "roleswap/model/checker.hpp"
@@ -96,7 +97,7 @@ void BM_ExplorerVersusSpin(benchmark::State& st) {
     char line[512];
     while (std::fgets(line, sizeof line, p)) {
       double v = 0;
-      if (std::sscanf(line, " %lf states, stored", &v) == 1) spin_states = v;
+      if (std::strstr(line, "states, stored") && std::sscanf(line, " %lf", &v) == 1) spin_states = v;
       if (std::sscanf(line, "pan: elapsed time %lf", &v) == 1) spin_elapsed = v;
     }
     pclose(p);

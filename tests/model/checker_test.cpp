@@ -185,17 +185,21 @@ TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
     Variant v;
     std::uint8_t drops, dups, crashes, partitions;
     TimingModel timing;
+    bool fifo = false;
   };
   for (const Case& k : {Case{Variant::hardened, 1, 0, 0, 0, TimingModel::async}, Case{Variant::hardened, 0, 1, 0, 0, TimingModel::async},
                         Case{Variant::hardened, 0, 0, 1, 0, TimingModel::async}, Case{Variant::paper_rollback, 1, 1, 0, 1, TimingModel::async},
                         Case{Variant::paper_resend, 0, 1, 1, 0, TimingModel::bounded},
-                        Case{Variant::hardened, 0, 0, 0, 0, TimingModel::ordered_timers}}) {
+                        Case{Variant::hardened, 0, 0, 0, 0, TimingModel::ordered_timers},
+                        Case{Variant::hardened, 1, 1, 0, 0, TimingModel::async, true},
+                        Case{Variant::paper_rollback, 0, 1, 1, 1, TimingModel::async, true}}) {
     ClusterSpec s = small(k.v, k.v == Variant::hardened && k.crashes ? 2 : 3);
     s.bounds.drops = k.drops;
     s.bounds.dups = k.dups;
     s.bounds.crashes = k.crashes;
     s.bounds.partitions = k.partitions;
     s.bounds.timing = k.timing;
+    s.bounds.fifo = k.fifo;
     SearchOptions det;
     det.check_determinism = true;
     det.liveness = false;

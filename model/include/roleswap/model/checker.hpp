@@ -561,7 +561,6 @@ class Checker {
 
   void explore(detail::Visited::Mode mode, bool graph) {
     detail::Visited visited(mode);
-    if (opt_.max_states) visited.reserve(static_cast<std::size_t>(opt_.max_states));
     const std::size_t maxlen = c_.max_encoded_size();
     buf_.resize(maxlen + 16);
     buf2_.resize(maxlen + 16);

@@ -213,7 +213,7 @@ class Cluster {
     n_ = spec_.team.robots;
     if (spec_.symmetry) build_symmetry_group();
     build_layout();
-    delta_ok_ = perms_.empty() && !spec_.bounds.fifo && spec_.bounds.timing != TimingModel::ordered_timers;
+    delta_ok_ = perms_.empty() && spec_.bounds.timing != TimingModel::ordered_timers;
   }
 
   const ClusterSpec& spec() const { return spec_; }
@@ -706,6 +706,14 @@ class Cluster {
       if (a[j] != b[j]) return a[j] < b[j];
     return false;
   }
+  // FIFO order: by (from, to), the fields right after the count and the type in word 0.
+  bool link_less(const std::uint64_t* a, const std::uint64_t* b) const {
+    const unsigned at = lay_.count + 4, w = lay_.from;
+    const std::uint64_t mask = (std::uint64_t{1} << w) - 1;
+    const std::uint64_t fa = (a[0] >> at) & mask, fb = (b[0] >> at) & mask;
+    if (fa != fb) return fa < fb;
+    return ((a[0] >> (at + w)) & mask) < ((b[0] >> (at + w)) & mask);
+  }
   bool key_same_message(const std::uint64_t* a, const std::uint64_t* b) const {
     for (std::size_t j = lay_.msg_words; j-- > 1;)
       if (a[j] != b[j]) return false;
@@ -1083,6 +1091,44 @@ class Cluster {
     }
     std::uint64_t fresh[kMaxInFlight][2];
     std::size_t nfresh = 0;
+    if (spec_.bounds.fifo) {
+      // Per-link FIFO: grouped by link, arrival order kept within one (normalise_network's stable
+      // sort), so a new message goes after every message already on its link.
+      for (std::size_t k = base; k < w.nmsg; ++k) {
+        pack_message(w.net[k], fresh[nfresh], bad);
+        std::size_t j = nfresh++;
+        while (j > 0 && link_less(fresh[j], fresh[j - 1])) {
+          std::swap(fresh[j][0], fresh[j - 1][0]);
+          std::swap(fresh[j][1], fresh[j - 1][1]);
+          --j;
+        }
+      }
+      std::size_t f = 0;
+      std::uint64_t old[2] = {0, 0};
+      for (std::size_t j = 0; j < parent.nmsg; ++j) {
+        if (on_message && j == a.arg) {
+          if (removed) continue;
+          old[0] = changed[0];
+          old[1] = changed[1];
+        } else {
+          std::memcpy(old, pm + 8 * mw * j, 8 * mw);
+        }
+        while (f < nfresh && link_less(fresh[f], old)) {
+          std::memcpy(words + at, fresh[f++], 8 * mw);
+          at += mw;
+        }
+        std::memcpy(words + at, old, 8 * mw);
+        at += mw;
+      }
+      for (; f < nfresh; ++f) {
+        std::memcpy(words + at, fresh[f], 8 * mw);
+        at += mw;
+      }
+      if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
+      std::memcpy(out, words, 8 * at);
+      len = 8 * at;
+      return true;
+    }
     for (std::size_t k = base; k < w.nmsg; ++k) {
       std::uint64_t key[2] = {0, 0};
       pack_message(w.net[k], key, bad);
