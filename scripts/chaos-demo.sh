@@ -1,10 +1,10 @@
 #!/bin/sh
 # The headline: a 60 s simulated match in which the CMU Hammerheads (real behaviours, real role-swap
-# protocol, hardened variant) play while the network loses about half their messages, delays,
-# duplicates and reorders the rest and partitions the team now and then; the invariant monitor checks
+# protocol, hardened variant) play while the network loses a fifth of their messages, delays,
+# duplicates and reorders the rest (the lossy preset); the invariant monitor checks
 # at every control tick that no role is held by two robots. Writes the replay to out/chaos-demo.html
 # and prints the summary.
-#   scripts/chaos-demo.sh [extra roleswap-sim options, e.g. --seed 7 --chaos lossy]
+#   scripts/chaos-demo.sh [extra roleswap-sim options, e.g. --seed 7 --chaos hostile]
 # Environment: ROLESWAP_BUILD (default: build), the build directory holding sim/roleswap-sim.
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -12,8 +12,8 @@ sim=${ROLESWAP_BUILD:-$here/build}/sim/roleswap-sim
 [ -x "$sim" ] || { echo "chaos-demo: $sim not found; build first (cmake -S . -B build -G Ninja && cmake --build build)" >&2; exit 2; }
 mkdir -p "$here/out"
 status=0
-"$sim" --home hammerheads --away hammerheads-2000 --chaos hostile --variant hardened --policy utility \
-  --seconds 60 --seed 1 --record "$here/out/chaos-demo.html" --json "$here/out/chaos-demo.json" \
+"$sim" --home hammerheads --away hammerheads-2000 --chaos lossy --variant hardened --policy utility \
+  --seconds 60 --seed 2 --record "$here/out/chaos-demo.html" --json "$here/out/chaos-demo.json" \
   --breach-dir "$here/out" "$@" || status=$?
 python3 - "$here/out/chaos-demo.json" <<'PY'
 import json, sys

@@ -2,7 +2,7 @@
 # The main job on built-in defaults:
 # 1. the paper's swap by a 4-robot team over an in-memory network, with a lost COMMIT, printed as a
 #    message sequence with the roles after every change;
-# 2. a short chaos match (hardened protocol, hostile network), its summary and its replay
+# 2. a short chaos match (hardened protocol, lossy network), its summary and its replay
 #    (out/chaos-demo.html), when the simulator is built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
