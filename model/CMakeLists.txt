@@ -4,6 +4,7 @@ find_package(absl REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+find_package(tomlplusplus REQUIRED)  # roleswap-check's TOML configuration files
 
 add_library(roleswap_model INTERFACE)
 add_library(roleswap::model ALIAS roleswap_model)
@@ -13,5 +14,5 @@ target_link_libraries(roleswap_model INTERFACE roleswap::protocol absl::flat_has
   PkgConfig::XXHASH nlohmann_json::nlohmann_json)
 
 add_executable(roleswap-check src/roleswap_check.cpp)
-target_link_libraries(roleswap-check PRIVATE roleswap::model)
+target_link_libraries(roleswap-check PRIVATE roleswap::model tomlplusplus::tomlplusplus)
 roleswap_warnings(roleswap-check)

@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   libgtest-dev libgmock-dev libbenchmark-dev librapidcheck-dev
-  libcli11-dev nlohmann-json3-dev libfmt-dev libxxhash-dev libabsl-dev libtbb-dev
+  libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libfmt-dev libxxhash-dev libabsl-dev libtbb-dev
   libeigen3-dev libode-dev
   cyclonedds-dev cyclonedds-tools openssl libssl-dev
   clang libclang-rt-14-dev spin

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "config_file.hpp"
 #include "roleswap/model/report.hpp"
 
 using namespace roleswap;
@@ -38,16 +39,6 @@ long parse_int(const std::string& s, const std::string& what) {
   return v;
 }
 
-json load_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument("cannot open '" + path + "'");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument("'" + path + "' is not valid JSON: " + e.what());
-  }
-}
-
 bool write_file(const std::string& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
@@ -61,7 +52,7 @@ std::string html_page(const std::string& title, const std::string& body) {
 }
 
 int run_replay_file(const std::string& path) {
-  const json file = load_json_file(path);
+  const json file = load_config_file(path);
   const ReplayOutcome r = run_replay(file);
   const std::string wanted = file.value("property", std::string{});
   std::cout << "replay of " << path << " (" << r.steps << " steps, recorded property " << wanted << ")\n" << r.text;
@@ -111,7 +102,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-memory-mb", max_memory_mb, "stop (incomplete) beyond this much search memory; 0 = no bound");
   app.add_option("--json", json_out, "write the JSON report to FILE, or - for stdout");
   app.add_option("--trace-out", trace_out, "write traces to FILE (text), FILE.html (sequence charts), FILE.<property>.replay.json");
-  app.add_option("--config", config_file, "team and bounds from a JSON file (fields as in the report's config); flags given too override it");
+  app.add_option("--config", config_file, "team and bounds from a JSON or TOML (*.toml) file (fields as in the report's config); flags given too override it");
   app.add_option("--replay", replay_file, "re-execute a replay file and report the violation it shows");
   app.add_flag("--exact", exact, "store whole states instead of fingerprints");
   app.add_flag("--no-liveness", no_liveness, "skip L1/L2 (saves the graph's memory)");
@@ -160,7 +151,7 @@ int main(int argc, char** argv) {
   SearchOptions opt;
   try {
     auto given = [&](const char* name) { return app.count(name) > 0; };
-    if (!config_file.empty()) spec = spec_from_json(load_json_file(config_file));
+    if (!config_file.empty()) spec = spec_from_json(load_config_file(config_file));
     TeamConfig& t = spec.team;
     Bounds& b = spec.bounds;
     auto range = [](long v, long lo, long hi, const char* what) {

@@ -43,4 +43,27 @@ import json, sys
 a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 if a["states"] != b["states"]: print("FAIL: config file run differs", a["states"], b["states"]); sys.exit(1)
 PY
+# The same team from a TOML file: same states as the flags; bad TOML and non-integer values exit 2.
+cat > "$dir/team.toml" <<'TOML'
+variant = "paper-resend"
+robots = 3
+initiators = [0]
+attempts = 1
+[timeouts]
+max_resends = 1
+lock_retries = 0
+TOML
+expect 1 --config "$dir/team.toml" --proposals changing --json "$dir/fromtoml.json"
+python3 - "$dir/paper.json" "$dir/fromtoml.json" <<'PY' || fail=1
+import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+if a["states"] != b["states"]: print("FAIL: TOML config run differs", a["states"], b["states"]); sys.exit(1)
+PY
+printf 'robots = 3\nvariant = \n' > "$dir/broken.toml"
+expect 2 --config "$dir/broken.toml"
+grep -q "line 2" "$dir/err.txt" || { echo "FAIL: TOML error names no position"; cat "$dir/err.txt"; fail=1; }
+printf 'robots = 3.5\n' > "$dir/float.toml"
+expect 2 --config "$dir/float.toml"
+printf 'robots = 99\n' > "$dir/range.toml"
+expect 2 --config "$dir/range.toml"
 exit $fail
