@@ -328,3 +328,41 @@ TEST(ModelMutants, ReuseAttemptAfterRestart) {
   s.team.timing.auto_repair = false;  // without repair a crash loses a role for good (S2); S3 is the point here
   expect_caught<mutants::ReuseAttemptAfterRestart>(s, Property::S1, 9u);
 }
+
+TEST(ModelMutants, KeepLockOnTimerFailsLiveness) {
+  // The initiator crashes while robot 1 is locked: the real core's lock timer unlocks it, the mutant's
+  // re-arms forever. Safety holds for both; only the fair-cycle check can tell them apart.
+  ClusterSpec s = small(Variant::hardened, 2);
+  s.bounds.crashes = 1;
+  s.team.timing.auto_repair = false;
+  const auto real = check<Node>(s);  // (without repair the crash may lose a role, S2: not the point)
+  EXPECT_EQ(verdict_of(real, Property::L1), Verdict::holds);
+  EXPECT_EQ(verdict_of(real, Property::L2), Verdict::holds);
+  const auto r = check<mutants::KeepLockOnTimer>(s);
+  EXPECT_EQ(verdict_of(r, Property::S1), Verdict::holds);
+  ASSERT_EQ(verdict_of(r, Property::L1), Verdict::violated);
+  const Path& lasso = *r.find(Property::L1)->witness;
+  EXPECT_LT(lasso.cycle_start, lasso.steps.size()) << "a liveness witness is a lasso";
+  const ReplayOutcome back =
+      run_replay<mutants::KeepLockOnTimer>(json::parse(replay_json(Cluster<mutants::KeepLockOnTimer>(s),
+                                                                    make_trace(Cluster<mutants::KeepLockOnTimer>(s), lasso),
+                                                                    Property::L1).dump()));
+  EXPECT_TRUE(back.lasso_closed) << back.text;
+  EXPECT_TRUE(back.has(Property::L1)) << back.text;
+}
+
+TEST(ModelCore, TimePassingOverAnIdleTeamIsNotALivelock) {
+  // Under bounded timing an idle team lets time pass forever (a self-loop): the quiet end L2 asks for.
+  ClusterSpec s = small(Variant::hardened, 3);
+  s.bounds.timing = TimingModel::bounded;
+  const auto r = check(s);
+  EXPECT_EQ(r.states, 10206u);
+  EXPECT_EQ(verdict_of(r, Property::L2), Verdict::holds);
+  EXPECT_EQ(r.verdict, Verdict::holds);
+  // A robot kept locked forever is still a fair cycle under bounded timing.
+  ClusterSpec m = small(Variant::hardened, 2);
+  m.bounds.timing = TimingModel::bounded;
+  m.bounds.crashes = 1;
+  m.team.timing.auto_repair = false;
+  EXPECT_EQ(verdict_of(check<mutants::KeepLockOnTimer>(m), Property::L1), Verdict::violated);
+}

@@ -87,6 +87,22 @@ class RevertOnTimerAfterRelease : public Wrapped<RevertOnTimerAfterRelease> {
   }
 };
 
+/// Never gives up a lock: a locked robot whose lock timer fires re-arms it and stays locked, so an
+/// initiator that went silent keeps it locked forever (a liveness failure, L1; safety is untouched).
+class KeepLockOnTimer : public Wrapped<KeepLockOnTimer> {
+ public:
+  using Wrapped::Wrapped;
+  void tick(TimeUs now, Output& out) {
+    NodeState s = state();
+    if (s.phase == Phase::locked && s.deadline != kNever && now >= s.deadline) {
+      s.deadline = now + cfg_->timing.lock_timeout_us;
+      set(s);
+      return;
+    }
+    n_.tick(now, out);
+  }
+};
+
 /// Skips the roll-back: a released robot told ABORT unlocks without retaking its old role.
 class SkipRollback : public Wrapped<SkipRollback> {
  public:

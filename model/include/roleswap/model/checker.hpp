@@ -591,7 +591,7 @@ class Checker {
     visited.insert(buf_.data(), len0, detail::fingerprint(buf_.data(), len0), 0);
     std::uint64_t states = 1;
     if (keep_parents_) parents_.push_back({0, 0});
-    if (graph) busy_.push_back(busy_mask(w0));
+    if (graph) busy_.push_back(liveness_mask(w0));
     push(0, 0, buf_.data(), len0);
     if (!exclusive_roles(c_.team(), w0)) report(Property::S1, Path{});
     if (!valid_when_quiet(c_, w0)) report(Property::S2, Path{});
@@ -654,7 +654,7 @@ class Checker {
         }
         sc.exclusive = exclusive_roles(c_.team(), next_);
         sc.valid_quiet = valid_when_quiet(c_, next_);
-        sc.busy = graph ? busy_mask(next_) : 0;
+        sc.busy = graph ? liveness_mask(next_) : 0;
         if (opt_.check_determinism) check_determinism_fast(w, prec, a, id, index, arena.data() + used, len);
         used += len;
         succs.push_back(sc);
@@ -960,11 +960,11 @@ class Checker {
     low_.assign(n, 0);
     on_stack_.assign(n, 0);
     in_.assign(n, 0);
-    // L2: any fair cycle at all.
+    // L2: any fair cycle through states not at rest (see liveness_mask).
     std::vector<std::uint32_t> all;
     all.reserve(n);
     for (std::uint32_t v = 0; v < n; ++v)
-      if (offsets_[v + 1] > offsets_[v]) all.push_back(v);
+      if (offsets_[v + 1] > offsets_[v] && (busy_[v] & kNotAtRest)) all.push_back(v);
     const auto comp = find_fair_scc(all);
     if (!comp.empty()) report(Property::L2, lasso(comp), "a fair run cycles forever without becoming quiet");
     // L1: a fair cycle on which some robot stays busy. Only inside L2's fair cycles can it exist, but

@@ -73,4 +73,19 @@ inline std::uint16_t busy_mask(const World& w) {
   return m;
 }
 
+/// Bit of liveness_mask() set when the state is not at rest: a message is in flight, a timer is armed
+/// or a robot is busy. (The explorer handles at most 15 robots, so bit 15 is free.)
+inline constexpr std::uint16_t kNotAtRest = 1u << 15;
+
+/// What the liveness check keeps per state: busy_mask() plus kNotAtRest. L2 looks for fair cycles
+/// among states not at rest only: under `bounded` timing an idle team lets time pass forever (a
+/// self-loop), which is the quiet end L2 asks for, not a failure to reach it.
+inline std::uint16_t liveness_mask(const World& w) {
+  std::uint16_t m = busy_mask(w);
+  bool armed = false;
+  for (RobotId r = 0; r < w.robots; ++r) armed = armed || w.node[r].deadline != kNever;
+  if (m != 0 || armed || w.nmsg != 0) m = static_cast<std::uint16_t>(m | kNotAtRest);
+  return m;
+}
+
 }  // namespace roleswap::model

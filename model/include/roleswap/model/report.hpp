@@ -539,9 +539,9 @@ ReplayOutcome run_replay(const json& file) {
       out.lasso_closed = l1 == l2 && std::memcmp(b1.data(), b2.data(), l1) == 0 && cs < out.steps;
       if (out.lasso_closed) {
         std::uint16_t busy = 0xFFFF;
-        for (std::size_t k = cs; k < worlds.size(); ++k) busy = static_cast<std::uint16_t>(busy & busy_mask(worlds[k]));
-        note(Property::L2, out.steps);
-        if (busy) note(Property::L1, out.steps);
+        for (std::size_t k = cs; k < worlds.size(); ++k) busy = static_cast<std::uint16_t>(busy & liveness_mask(worlds[k]));
+        if (busy & kNotAtRest) note(Property::L2, out.steps);
+        if (busy & static_cast<std::uint16_t>(~kNotAtRest)) note(Property::L1, out.steps);
       }
     }
   }
