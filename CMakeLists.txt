@@ -26,9 +26,24 @@ endif()
 
 if(ROLESWAP_BUILD_TESTS)
   enable_testing()
+  # DDS tests use domain ids ROLESWAP_TEST_DOMAIN_BASE + 1..23. Two build trees on one host (two
+  # checkouts, a helper's worktree, CI) get different bases from their paths, so their teams do not
+  # meet; set ROLESWAP_TEST_DOMAIN_SLOT (0..8) to choose one. Ids stay below 230 (Cyclone's port range).
+  if(NOT DEFINED ROLESWAP_TEST_DOMAIN_SLOT)
+    string(MD5 path_hash "${CMAKE_BINARY_DIR}")
+    string(SUBSTRING "${path_hash}" 0 4 path_hash)
+    math(EXPR slot "0x${path_hash} % 9")
+    set(ROLESWAP_TEST_DOMAIN_SLOT ${slot} CACHE STRING "Slot (0..8) of this build tree's DDS test domain ids")
+  endif()
+  if(NOT ROLESWAP_TEST_DOMAIN_SLOT MATCHES "^[0-8]$")
+    message(FATAL_ERROR "ROLESWAP_TEST_DOMAIN_SLOT must be 0..8")
+  endif()
+  math(EXPR ROLESWAP_TEST_DOMAIN_BASE "${ROLESWAP_TEST_DOMAIN_SLOT} * 24")
+  message(STATUS "roleswap: DDS test domain ids ${ROLESWAP_TEST_DOMAIN_BASE} + 1..23")
 endif()
 
 add_subdirectory(protocol)
+add_subdirectory(cli)
 
 # Each component is optional and only built when its folder exists and its option is on.
 set(ROLESWAP_COMPONENTS model fuzz transport behaviours sim)

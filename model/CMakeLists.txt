@@ -14,5 +14,5 @@ target_link_libraries(roleswap_model INTERFACE roleswap::protocol absl::flat_has
   PkgConfig::XXHASH nlohmann_json::nlohmann_json)
 
 add_executable(roleswap-check src/roleswap_check.cpp)
-target_link_libraries(roleswap-check PRIVATE roleswap::model tomlplusplus::tomlplusplus)
+target_link_libraries(roleswap-check PRIVATE roleswap::model roleswap::cli tomlplusplus::tomlplusplus)
 roleswap_warnings(roleswap-check)

@@ -18,7 +18,7 @@ add_library(roleswap_transport
 add_library(roleswap::transport ALIAS roleswap_transport)
 target_include_directories(roleswap_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(roleswap_transport
-  PUBLIC roleswap::protocol roleswap::faults roleswap_transport_types CycloneDDS::ddsc nlohmann_json::nlohmann_json)
+  PUBLIC roleswap::protocol roleswap::cli roleswap::faults roleswap_transport_types CycloneDDS::ddsc nlohmann_json::nlohmann_json)
 roleswap_warnings(roleswap_transport)
 # Cyclone's DDS Security plugins: Debian ships them in a private directory the loader does not
 # search, so the security configuration names them by full path (security.hpp).

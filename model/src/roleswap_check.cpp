@@ -1,6 +1,6 @@
 // roleswap-check: explores every interleaving of the real protocol code within stated bounds.
 // Exit codes: 0 every property holds, 1 a violation was found, 2 bad arguments, 3 incomplete.
-#include <CLI/CLI.hpp>
+#include "roleswap/cli.hpp"
 
 #include <cstdio>
 #include <fstream>
@@ -123,19 +123,11 @@ int main(int argc, char** argv) {
   app.add_flag("--compact", compact,
                "compaction mode: 8-byte fingerprints only (no parent log, no liveness); traces are rebuilt by a second search");
 
-  try {
-    app.parse(argc, argv);
-    for (const auto& item : pinned_items) pinned += (pinned.empty() ? "" : ",") + item;
-    if (!initiator_items.empty()) {
-      initiators.clear();
-      for (const auto& item : initiator_items) initiators += (initiators.empty() ? "" : ",") + item;
-    }
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return kExitHolds;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "roleswap-check: " << e.what() << "\n(run with --help for usage)\n";
-    return kExitBadArgs;
+  if (const auto stop = cli::parse_command_line(app, argc, argv)) return *stop;
+  for (const auto& item : pinned_items) pinned += (pinned.empty() ? "" : ",") + item;
+  if (!initiator_items.empty()) {
+    initiators.clear();
+    for (const auto& item : initiator_items) initiators += (initiators.empty() ? "" : ",") + item;
   }
 
   if (!replay_file.empty()) {

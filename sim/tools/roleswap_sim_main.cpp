@@ -2,13 +2,12 @@
 // records it for the replay viewer; or plays many seeded matches in parallel processes
 // (--matches M --jobs J), one JSON line each and a summary line last.
 // Exit codes: 0 ok, 1 runtime failure, 2 bad arguments, 3 an invariant breach stopped a run.
-#include <CLI/CLI.hpp>
+#include "roleswap/cli.hpp"
 
 #include <cstdio>
 #include <exception>
 #include <fstream>
 #include <iostream>
-#include <fstream>
 #include <memory>
 #include <string>
 
@@ -107,14 +106,7 @@ int main(int argc, char** argv) {
   auto options = std::make_shared<HammerheadsOptions>();
   TeamRegistry& registry = TeamRegistry::instance();
   register_hammerheads_teams(registry, options);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (const auto stop = roleswap::cli::parse_command_line(app, argc, argv)) return *stop;
   if (list_teams) {
     for (const auto& [name, description] : registry.list()) std::cout << name << "\t" << description << "\n";
     return 0;

@@ -17,6 +17,7 @@
 #include "roleswap/sim/match.hpp"
 #include "roleswap/sim/monitor.hpp"
 #include "roleswap/sim/recorder.hpp"
+#include "test_domain.hpp"
 
 namespace roleswap::sim {
 namespace {
@@ -344,7 +345,7 @@ namespace {
 TEST(Dds, ProtocolOverRealDdsCommitsSwapsWithoutABreach) {
   const auto out = scratch() / "dds.json";
   ASSERT_EQ(run_cli("--home hammerheads --away chase --seconds 30 --seed 3 --chaos none --policy utility --dds "
-                    "--dds-domain 71 --json " + out.string()),
+                    "--dds-domain " + std::to_string(test_domain(16)) + " --json " + out.string()),
             0);
   std::ifstream in(out);
   const auto r = nlohmann::json::parse(in);
@@ -366,7 +367,7 @@ TEST(Dds, SecureDdsModeCommitsSwapsWithoutABreach) {
             0);
   const auto out = scratch() / "dds-secure.json";
   ASSERT_EQ(run_cli("--home hammerheads --away chase --seconds 60 --seed 3 --chaos none --policy utility --dds "
-                    "--dds-domain 126 --secure " + keys.string() + " --json " + out.string()),
+                    "--dds-domain " + std::to_string(test_domain(17)) + " --secure " + keys.string() + " --json " + out.string()),
             0);
   std::ifstream in(out);
   const auto r = nlohmann::json::parse(in);

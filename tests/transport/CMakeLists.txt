@@ -1,5 +1,5 @@
 # Transport tests. Unit tests need no DDS traffic; the process tests start real roleswap-robot and
-# roleswap-monitor processes on loopback, each test on its own DDS domain id (100..119).
+# roleswap-monitor processes on loopback, each test on its own DDS domain id (tests/test_domain.hpp).
 roleswap_add_test(transport_unit_tests SOURCES unit_tests.cpp LIBS roleswap::transport)
 target_compile_definitions(transport_unit_tests PRIVATE
   ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
@@ -16,7 +16,7 @@ target_compile_definitions(transport_in_process_tests PRIVATE
   ROLESWAP_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 
 # Security (docs/security.md): DDS Security teams and intruders, and the HMAC mode against an
-# intruder process. Domain ids 120..140; credentials are made per test in a temporary directory.
+# intruder process. Domain ids from tests/test_domain.hpp; credentials are made per test in a temporary directory.
 add_executable(roleswap-test-intruder hmac_intruder.cpp)
 target_link_libraries(roleswap-test-intruder PRIVATE roleswap::transport)
 roleswap_warnings(roleswap-test-intruder)

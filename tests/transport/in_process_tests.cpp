@@ -1,4 +1,4 @@
-// DDS inside one process (loopback configuration, own domain ids 106..107): the coordination topics,
+// DDS inside one process (loopback configuration, own domain ids test_domain(8..9)): the coordination topics,
 // and two robot drivers sharing a process, where Cyclone runs one driver's listener inside the
 // other's dds_write (the deadlock trap the driver's try-lock avoids).
 #include <gtest/gtest.h>
@@ -14,6 +14,7 @@
 #include "roleswap/transport/names.hpp"
 #include "roleswap/transport/qos.hpp"
 #include "roleswap/transport/team.hpp"
+#include "test_domain.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -43,7 +44,7 @@ struct Env {
 TEST(Coordination, MessagesOfFig3ArriveAndForgedOnesAreCounted) {
   Env env;
   const TeamConfig cfg = paper_team(3, 4, Variant::hardened);
-  dds::Participant p1(106, loopback_config()), p2(106, loopback_config()), intruder(106, loopback_config());
+  dds::Participant p1(test_domain(8), loopback_config()), p2(test_domain(8), loopback_config()), intruder(test_domain(8), loopback_config());
   Coordination goalie(p1, cfg, 0), halfback(p2, cfg, 1);
   // The intruder writes straight into the team's partition, with fields no robot would send.
   const TeamConfig other = paper_team(9, 16, Variant::hardened);
@@ -82,7 +83,7 @@ TEST(Coordination, MessagesOfFig3ArriveAndForgedOnesAreCounted) {
   EXPECT_TRUE(claims[0].have_ball);
 
   // A late joiner still learns the standing have-ball claim (reliable, transient-local).
-  dds::Participant p3(106, loopback_config());
+  dds::Participant p3(test_domain(8), loopback_config());
   Coordination floater(p3, cfg, 2);
   EXPECT_EQ(collect([&] { return floater.take_have_ball(); }, 1).size(), 1u);
 
@@ -93,7 +94,7 @@ TEST(Coordination, MessagesOfFig3ArriveAndForgedOnesAreCounted) {
   EXPECT_TRUE(halfback.rejected().empty());
 
   // A forger inside team 3's partition: every bad field is refused and counted.
-  dds::Participant p4(106, loopback_config());
+  dds::Participant p4(test_domain(8), loopback_config());
   dds::Entity pub = dds::make_publisher(p4, dds::Qos().partition(team_partition(3)));
   dds::Entity pos_topic = dds::make_topic(p4, roleswap_dds_Position_desc, kPositionTopic);
   dds::Entity hb_topic = dds::make_topic(p4, roleswap_dds_HaveBall_desc, kHaveBallTopic);
@@ -161,7 +162,7 @@ TEST(Drivers, TwoRobotsInOneProcessSwapWithoutDeadlock) {
     o.team = paper_team(5, 2, Variant::hardened, /*pin_goalie=*/false);
     o.self = id;
     o.seed = 100 + id;
-    o.domain_id = 107;
+    o.domain_id = test_domain(9);
     o.run_for_us = 20'000'000;  // a bound only: robot 0 stops after its swaps, robot 1 when told
     if (id == 0) {
       o.back_to_back = true;

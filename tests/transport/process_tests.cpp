@@ -20,6 +20,7 @@
 #include "roleswap/transport/process.hpp"
 #include "roleswap/transport/qos.hpp"
 #include "process_fixture.hpp"
+#include "test_domain.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -71,7 +72,7 @@ std::vector<std::string> initiating(int id, const std::vector<std::string>& more
 }  // namespace
 
 TEST_F(ProcessTest, FourRobotsSwapAndTheMonitorSeesNoConflict) {
-  const int domain = 101;
+  const int domain = test_domain(1);
   auto mon = monitor(domain, 1, 6.5);
   std::vector<ChildProcess> robots;
   for (int id = 0; id < 4; ++id)
@@ -105,7 +106,7 @@ TEST_F(ProcessTest, FourRobotsSwapAndTheMonitorSeesNoConflict) {
 }
 
 TEST_F(ProcessTest, ChaosLossDelayAndDuplicationStillNoConflict) {
-  const int domain = 102;
+  const int domain = test_domain(2);
   auto mon = monitor(domain, 1, 15.5);
   std::vector<ChildProcess> robots;
   // One initiator: with 30% loss a lock phase (no resends: 6 messages must all arrive) mostly
@@ -148,7 +149,7 @@ TEST_F(ProcessTest, ChaosLossDelayAndDuplicationStillNoConflict) {
 }
 
 TEST_F(ProcessTest, KilledRobotRestartsFromItsStateAndTheTeamRepairs) {
-  const int domain = 103;
+  const int domain = test_domain(3);
   const std::string state = path("state");
   auto mon = monitor(domain, 1, 8.5);
   std::vector<ChildProcess> robots;
@@ -183,7 +184,7 @@ TEST_F(ProcessTest, KilledRobotRestartsFromItsStateAndTheTeamRepairs) {
 TEST_F(ProcessTest, LivelinessReportsACrashedTeammateButNotOneThatLeft) {
   // Robot 3 crashes (SIGKILL: its writers stay matched until the participant lease, 10 s, but stop
   // being alive after the 1 s liveliness lease); robot 2 leaves cleanly. Robots 0 and 1 run on.
-  const int domain = 127;
+  const int domain = test_domain(6);
   std::vector<ChildProcess> robots;
   for (int id = 0; id < 4; ++id)
     robots.push_back(robot(domain, 1, id, {"--seconds", id == 2 ? "2.5" : id == 3 ? "60" : "5.5"}));
@@ -203,7 +204,7 @@ TEST_F(ProcessTest, LivelinessReportsACrashedTeammateButNotOneThatLeft) {
 }
 
 TEST_F(ProcessTest, ForeignTeamOnTheSameDomainIsNotHeard) {
-  const int domain = 104;
+  const int domain = test_domain(4);
   auto mon1 = monitor(domain, 1, 5);
   auto mon2 = monitor(domain, 2, 5);
   std::vector<ChildProcess> robots;
@@ -234,7 +235,7 @@ TEST_F(ProcessTest, ForeignTeamOnTheSameDomainIsNotHeard) {
 }
 
 TEST_F(ProcessTest, ForgedAndMalformedSamplesAreRejectedAndCounted) {
-  const int domain = 105;
+  const int domain = test_domain(5);
   auto mon = monitor(domain, 1, 5);
   std::vector<ChildProcess> robots;
   for (int id = 0; id < 4; ++id) robots.push_back(robot(domain, 1, id, {"--seconds", "4"}));
@@ -342,7 +343,7 @@ TEST_F(ProcessTest, TheDomainRunsWithTheLoopbackConfiguration) {
           << "</OutputFile></Tracing></Domain></CycloneDDS>";
   }
   unsetenv("CYCLONEDDS_URI");  // whatever the environment says, the library hands its own configuration
-  ChildProcess p({ROLESWAP_ROBOT_PATH, "--domain", "108", "--id", "0", "--robots", "2", "--seconds", "0.3", "-q",
+  ChildProcess p({ROLESWAP_ROBOT_PATH, "--domain", std::to_string(test_domain(7)), "--id", "0", "--robots", "2", "--seconds", "0.3", "-q",
                   "--dds-config-add", path("trace.xml")},
                  path("robot.log"));
   EXPECT_EQ(p.wait(20s), 0);

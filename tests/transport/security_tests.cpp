@@ -1,6 +1,6 @@
 // Team-only communication (docs/security.md), with real processes on loopback: a DDS Security team
 // and three kinds of outsider (another CA, no security, a valid certificate without a grant), and
-// the HMAC mode against an intruder process. Each test has its own domain id (120..140) and its own
+// the HMAC mode against an intruder process. Each test has its own domain id (test_domain(10..15)) and its own
 // freshly made credentials in a temporary directory: keys never land in the repository.
 #include <gtest/gtest.h>
 
@@ -18,6 +18,7 @@
 #include "roleswap/transport/security.hpp"
 #include "roleswap/transport/team.hpp"
 #include "process_fixture.hpp"
+#include "test_domain.hpp"
 
 using namespace roleswap;
 using namespace roleswap::transport;
@@ -189,9 +190,9 @@ TEST_F(SecurityTest, KeysSubcommandMakesVerifiableCredentialsAndRefusesBadArgume
 
 TEST_F(SecurityTest, SecureTeamSwapsAndTheSecureMonitorSeesNoConflict) {
   const std::string keys = make_keys(1, "keys");
-  auto mon = monitor(120, 7.5, {"--secure", keys});
+  auto mon = monitor(test_domain(10), 7.5, {"--secure", keys});
   std::vector<ChildProcess> team;
-  for (int id = 0; id < 4; ++id) team.push_back(robot(120, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
+  for (int id = 0; id < 4; ++id) team.push_back(robot(test_domain(10), id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
   for (auto& r : team) EXPECT_EQ(r.wait(30s), 0);
   EXPECT_EQ(mon.wait(30s), 0);
   std::uint64_t committed = 0;
@@ -211,12 +212,12 @@ TEST_F(SecurityTest, SecureTeamSwapsAndTheSecureMonitorSeesNoConflict) {
 TEST_F(SecurityTest, ParticipantWithAnotherTeamsCertificateIsNeverMatched) {
   const std::string keys = make_keys(1, "keys");
   const std::string foreign = make_keys(1, "foreign");  // same team number, another pair of CAs
-  expect_team_unaffected(121, keys, {"--secure", foreign}, false);
+  expect_team_unaffected(test_domain(11), keys, {"--secure", foreign}, false);
 }
 
 TEST_F(SecurityTest, ParticipantWithoutSecurityIsNeverMatched) {
   const std::string keys = make_keys(1, "keys");
-  expect_team_unaffected(122, keys, {}, false);
+  expect_team_unaffected(test_domain(12), keys, {}, false);
 }
 
 TEST_F(SecurityTest, ValidCertificateWithoutAGrantIsNeverMatched) {
@@ -230,14 +231,14 @@ TEST_F(SecurityTest, ValidCertificateWithoutAGrantIsNeverMatched) {
                           "/robot1/permissions.xml' -out '" + nogrant + "/robot1/permissions.p7s' -signer '" +
                           keys + "/permissions_ca.pem' -inkey '" + keys + "/ca/permissions_ca_key.pem'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
-  expect_team_unaffected(123, keys, {"--secure", nogrant}, true);
+  expect_team_unaffected(test_domain(13), keys, {"--secure", nogrant}, true);
 }
 
 TEST_F(SecurityTest, TeammateCredentialsCannotSpeakForAnotherRobot) {
   // Robot 1's genuine credentials in the hands of an impersonator claiming to be robot 2, beside
   // the whole secure team (robot 1 included).
   const std::string keys = make_keys(1, "keys");
-  const int domain = 125;
+  const int domain = test_domain(15);
   auto mon = monitor(domain, 7.5, {"--secure", keys});
   std::vector<ChildProcess> team;
   for (int id = 0; id < 4; ++id) team.push_back(robot(domain, id, team_args(id, {"--secure", keys}), "r" + std::to_string(id)));
@@ -277,7 +278,7 @@ TEST_F(SecurityTest, TeammateCredentialsCannotSpeakForAnotherRobot) {
 
 TEST_F(SecurityTest, HmacModeRejectsForgedReplayedTruncatedAndBitFlippedSamples) {
   const std::string keys = make_keys(1, "keys");
-  const int domain = 124;
+  const int domain = test_domain(14);
   auto mon = monitor(domain, 8.5, {});
   std::vector<ChildProcess> team;
   for (int id = 0; id < 4; ++id)

@@ -3,6 +3,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "roleswap/cli.hpp"
+
 #include <atomic>
 #include <csignal>
 #include <functional>
@@ -42,25 +44,8 @@ class SignalWaiter {
 /// Writes `text` to `path` ("-" = stdout); returns false on failure.
 bool write_text(const std::string& path, const std::string& text);
 
-/// Parses a program's command line the same way everywhere: --help prints and exits 0, a parse
-/// error prints CLI11's message and exits 2. Returns the exit code when the program must stop now,
-/// nullopt when it should go on.
-inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv) {
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
-  return std::nullopt;
-}
-
-/// Prints "PROGRAM: MESSAGE" and the --help hint on stderr; returns 2 (the exit code of bad arguments).
-inline int usage_error(const std::string& program, const std::string& message) {
-  std::cerr << program << ": " << message << "\nRun with --help for more information.\n";
-  return 2;
-}
+// The shared conventions (roleswap/cli.hpp), under the names the transport's programs use.
+using cli::parse_command_line;
+using cli::usage_error;
 
 }  // namespace roleswap::transport
