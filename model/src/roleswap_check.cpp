@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   long long quantum_us = 50'000;
   bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false;
   bool no_repair = false, stop_at_first = false, compact = false;
-  int resends = -1, retries = -1;
+  int resends = -1, retries = -1, repairs = 0;
   std::string proposals = "all";
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
   std::uint32_t walk_length = 400;
@@ -116,6 +116,9 @@ int main(int argc, char** argv) {
   app.add_option("--drift", drift, "bounded timing: quanta a robot's clock may run ahead")->capture_default_str();
   app.add_option("--resends", resends, "protocol timing: max_resends of SWAP/outcome (default: the core's 3)");
   app.add_option("--retries", retries, "protocol timing: lock_retries after an aborted lock phase (default: the core's 2)");
+  app.add_option("--repairs", repairs,
+                 "hardened: repair attempts a role-less robot makes before it waits for a swap (the core's max_repairs; "
+                 "default 0 = no limit)");
   app.add_option("--proposals", proposals, "all (every valid assignment) | changing (all but the initial one)")->capture_default_str();
   app.add_flag("--no-repair", no_repair, "hardened: switch off automatic repair of a missing role");
   app.add_flag("--progress", progress, "a progress line on stderr every second");
@@ -217,6 +220,7 @@ int main(int argc, char** argv) {
     if (given("--no-repair")) t.timing.auto_repair = false;
     if (given("--resends")) t.timing.max_resends = static_cast<std::uint8_t>(range(resends, 0, 20, "--resends"));
     if (given("--retries")) t.timing.lock_retries = static_cast<std::uint8_t>(range(retries, 0, 20, "--retries"));
+    if (given("--repairs")) t.timing.max_repairs = static_cast<std::uint8_t>(range(repairs, 0, 20, "--repairs"));
     if (given("--proposals")) {
       if (proposals == "all") {
         spec.proposals.clear();

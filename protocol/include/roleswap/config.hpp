@@ -43,6 +43,10 @@ struct Timing {
   /// repair attempt after this long (plus up to the same again of jitter).
   TimeUs repair_delay_us = 300'000;
   bool auto_repair = true;
+  /// Hardened only: repair attempts a role-less robot starts before it stops and waits, role-less,
+  /// for a swap to give it a role (0 = no limit, the default). The explorer sets it to bound the
+  /// repair loop, as lock_retries bounds the retry loop.
+  std::uint8_t max_repairs = 0;
 };
 
 /// A team: N robots (2..16) and M roles (1..N), with optional pins of roles to robots.

@@ -206,7 +206,7 @@ struct NodeState {
   std::uint8_t resends = 0;   ///< resends done in the current phase
   std::uint8_t retries_left = 0;
   std::uint8_t flags = 0;     ///< kFlag* below
-  std::uint8_t reserved = 0;
+  std::uint8_t repairs = 0;   ///< repair attempts since it last held a role (counted only under max_repairs)
   Assignment plan{};          ///< the attempt's assignment (initiator: proposal; participant: SWAP's)
 
   static constexpr std::uint8_t kFlagRepair = 1;         ///< current attempt is a repair
@@ -240,7 +240,7 @@ struct NodeState {
     put(resends, 1);
     put(retries_left, 1);
     put(flags, 1);
-    put(reserved, 1);
+    put(repairs, 1);
     for (std::size_t r = 0; r < kMaxRobots; ++r) put(plan[r], 1);
   }
   constexpr std::uint64_t hash() const {
@@ -253,7 +253,7 @@ struct NodeState {
            a.seq == b.seq && a.rng == b.rng && a.incarnation == b.incarnation && a.acks == b.acks &&
            a.self == b.self && a.role == b.role && a.role_before == b.role_before &&
            a.phase == b.phase && a.resends == b.resends && a.retries_left == b.retries_left &&
-           a.flags == b.flags && a.reserved == b.reserved && a.plan == b.plan;
+           a.flags == b.flags && a.repairs == b.repairs && a.plan == b.plan;
   }
   friend constexpr bool operator!=(const NodeState& a, const NodeState& b) { return !(a == b); }
 };
@@ -581,6 +581,7 @@ class Node {
 
   void start_repair(TimeUs now, Output& out) {
     if (highest_seq() == UINT32_MAX) return;
+    if (cfg_->timing.max_repairs != 0) s_.repairs = static_cast<std::uint8_t>(s_.repairs + 1);
     s_.flags |= NodeState::kFlagRepair;
     s_.retries_left = cfg_->timing.lock_retries;
     start_attempt(now, out);
@@ -746,6 +747,7 @@ class Node {
     const Timing& t = cfg_->timing;
     if (!hardened() || !t.auto_repair || s_.role != kNoRole || s_.phase != Phase::idle) return;
     if (cfg_->roles < cfg_->robots) return;  // with spare robots, being role-less is legitimate
+    if (t.max_repairs != 0 && s_.repairs >= t.max_repairs) return;  // gave up: waits for a swap
     const auto jitter = static_cast<TimeUs>(Xorshift32::next(s_.rng) % static_cast<std::uint64_t>(t.repair_delay_us));
     s_.deadline = now + t.repair_delay_us + jitter;
   }
@@ -790,6 +792,7 @@ class Node {
     }
     s_.role = role;
     if (role != kNoRole) {
+      s_.repairs = 0;
       Event e = make_event(EventKind::role_taken);
       e.role = role;
       out.events.push_back(e);

@@ -483,7 +483,7 @@ class Cluster {
       s.resends = static_cast<std::uint8_t>(br.get(L.resends));
       s.retries_left = static_cast<std::uint8_t>(br.get(L.retries));
       s.flags = static_cast<std::uint8_t>(br.get(3));
-      s.reserved = 0;
+      s.repairs = static_cast<std::uint8_t>(br.get(L.repairs));
       s.plan = Assignment{};
       for (RobotId k = 0; k < n_; ++k) s.plan[k] = get_role(br);
       br.align();
@@ -541,10 +541,14 @@ class Cluster {
     }
     return true;
   }
-  /// A robot waiting to repair: idle, role-less, timer armed (hardened).
+  /// A robot waiting to repair: idle, role-less, timer armed (hardened); or one that made repair
+  /// attempts and stopped at Timing::max_repairs (the explorer's bound on the repair loop: on a real
+  /// robot without the bound it would try again).
   static bool repair_pending(const World& w) {
     for (RobotId r = 0; r < w.robots; ++r)
-      if (w.node[r].phase == Phase::idle && w.node[r].role == kNoRole && w.node[r].deadline != kNever) return true;
+      if (w.node[r].phase == Phase::idle && w.node[r].role == kNoRole &&
+          (w.node[r].deadline != kNever || w.node[r].repairs != 0))
+        return true;
     return false;
   }
 
@@ -558,7 +562,7 @@ class Cluster {
 
   struct Layout {
     unsigned seq = 8, inc = 0, robot = 0, from = 0, role = 0, attempts = 0, drops = 0, dups = 0, crashes = 0,
-             partitions = 0, nmsg = 0, code = 1, rng = 0, resends = 0, retries = 0, age = 0, count = 1;
+             partitions = 0, nmsg = 0, code = 1, rng = 0, resends = 0, retries = 0, repairs = 0, age = 0, count = 1;
     std::size_t header_words = 1, node_words = 1, durable_words = 1, msg_words = 1;
   };
 
@@ -641,11 +645,12 @@ class Cluster {
     L.rng = bounded ? 32u : 0u;
     L.resends = bits_for(t.timing.max_resends);
     L.retries = bits_for(t.timing.lock_retries);
+    L.repairs = bits_for(t.timing.max_repairs);
     L.age = bounded ? bits_for(b.max_delay) : 0u;
     L.count = bits_for(1u + b.dups);
     const std::size_t attempt = L.seq + L.inc + L.robot;
     const std::size_t header = n_ * L.attempts + L.drops + L.dups + L.crashes + L.partitions + L.nmsg;
-    const std::size_t node = L.code + 2 * attempt + L.seq + L.rng + L.inc + n_ + 2 * L.role + 3 + L.resends + L.retries + 3 +
+    const std::size_t node = L.code + 2 * attempt + L.seq + L.rng + L.inc + n_ + 2 * L.role + 3 + L.resends + L.retries + 3 + L.repairs +
                              n_ * L.role;
     const std::size_t durable = L.inc + 2 * attempt + 1;
     const std::size_t msg = L.count + 4 + 2 * L.from + L.inc + attempt + L.role + 2 + L.seq + L.age + n_ * L.role;
@@ -1032,6 +1037,7 @@ class Cluster {
     bw.put(s.resends, L.resends);
     bw.put(s.retries_left, L.retries);
     bw.put(s.flags, 3);
+    bw.put(s.repairs, L.repairs);
     for (RobotId k = 0; k < n_; ++k) bw.put(role_code(s.plan[k], bw.bad), L.role);
     bw.align();
   }

@@ -377,6 +377,7 @@ inline json spec_json(const ClusterSpec& s) {
             {"backoff_min_us", t.timing.backoff_min_us},
             {"backoff_max_us", t.timing.backoff_max_us},
             {"lock_retries", t.timing.lock_retries},
+            {"max_repairs", t.timing.max_repairs},
             {"repair_delay_us", t.timing.repair_delay_us}}},
           {"proposals", proposals}};
 }
@@ -450,6 +451,7 @@ inline ClusterSpec spec_from_json(const json& j, ClusterSpec base = {}) {
     tm.backoff_min_us = narrow_field<TimeUs>(tj, "backoff_min_us", tm.backoff_min_us, 0, 1'000'000'000);
     tm.backoff_max_us = narrow_field<TimeUs>(tj, "backoff_max_us", tm.backoff_max_us, 0, 1'000'000'000);
     tm.lock_retries = narrow_field<std::uint8_t>(tj, "lock_retries", tm.lock_retries, 0, 20);
+    tm.max_repairs = narrow_field<std::uint8_t>(tj, "max_repairs", tm.max_repairs, 0, 20);
     tm.repair_delay_us = narrow_field<TimeUs>(tj, "repair_delay_us", tm.repair_delay_us, 1, 1'000'000'000);
   }
   if (j.contains("proposals")) {
