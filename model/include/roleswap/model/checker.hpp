@@ -274,7 +274,9 @@ class RecordQueue {
  public:
   std::uint8_t* push(std::size_t len) {
     if (chunks_.empty() || chunks_.back().used + len > kChunk) {
-      chunks_.push_back({std::unique_ptr<std::uint8_t[]>(new std::uint8_t[kChunk]), 0});
+      // A chunk already read is reused: a fresh one costs a page fault per 4 KB on first touch.
+      if (spare_) chunks_.push_back({std::move(spare_), 0});
+      else chunks_.push_back({std::unique_ptr<std::uint8_t[]>(new std::uint8_t[kChunk]), 0});
       bytes_ += kChunk;
     }
     Chunk& c = chunks_.back();
@@ -290,6 +292,7 @@ class RecordQueue {
   const std::uint8_t* pop() {
     if (read_ >= chunks_.front().used) {
       // Keep the chunk being read alive until the next pop.
+      spare_ = std::move(chunks_.front().data);
       chunks_.pop_front();
       bytes_ -= kChunk;
       read_ = 0;
@@ -310,6 +313,7 @@ class RecordQueue {
     std::size_t used;
   };
   std::deque<Chunk> chunks_;
+  std::unique_ptr<std::uint8_t[]> spare_;  ///< one chunk kept for reuse
   std::size_t read_ = 0;
   std::size_t count_ = 0;
   std::size_t bytes_ = 0;
@@ -512,8 +516,9 @@ class Checker {
     Action action;
     std::uint16_t index;
     std::uint16_t busy;
-    std::uint32_t off, len;
+    std::uint32_t off, len;  ///< built: the record in the arena; else its length (the delta is in deltas_)
     std::uint64_t fp;
+    bool built;              ///< the record exists (the full path); else only its delta
     std::uint32_t roles_moved;
     bool stale_acted, commit, exclusive, valid_quiet;
   };
@@ -543,7 +548,7 @@ class Checker {
   // --check-determinism on the fast path: the step again gives the same record, and the reference path
   // (apply + encode) gives it too (which also checks the explorer's incremental encoding).
   void check_determinism_fast(const World& w, const std::uint8_t* prec, const Action& a, std::uint32_t id,
-                              std::uint16_t index, const std::uint8_t* rec, std::size_t len) {
+                              std::uint16_t index, const std::uint8_t* rec, std::size_t len, std::uint64_t fp) {
     World again;
     again.assign(w);
     StepEffects eff2;
@@ -556,6 +561,7 @@ class Checker {
     c_.apply(ref, a, eff3);
     const std::size_t len3 = c_.encode(ref, buf2_.data());
     same = same && len3 == len && std::memcmp(buf2_.data(), rec, len) == 0;
+    same = same && c_.fingerprint(buf2_.data()) == fp;  // the incremental fingerprint is the record's
     if (!same) report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
   }
 
@@ -565,12 +571,14 @@ class Checker {
     buf_.resize(maxlen + 16);
     buf2_.resize(maxlen + 16);
     const bool lifo = opt_.search == SearchKind::dfs;
+    const bool exact = mode == detail::Visited::Mode::exact;
     // Frontier records: [u16 total length][u16 depth][u32 id][encoding]. BFS: one FIFO; DFS: a stack.
     constexpr std::size_t kHead = 8;
     detail::RecordQueue queue;
     std::vector<std::uint8_t> stack, popped;
     std::vector<std::size_t> stack_at;
-    auto push = [&](std::uint32_t id, std::uint16_t depth, const std::uint8_t* b, std::size_t len) {
+    // Makes room for a record of `len` bytes and returns where to write it.
+    auto push_slot = [&](std::uint32_t id, std::uint16_t depth, std::size_t len) {
       const auto total = static_cast<std::uint16_t>(kHead + len);
       std::uint8_t* p;
       if (lifo) {
@@ -583,12 +591,15 @@ class Checker {
       std::memcpy(p, &total, 2);
       std::memcpy(p + 2, &depth, 2);
       std::memcpy(p + 4, &id, 4);
-      std::memcpy(p + kHead, b, len);
+      return p + kHead;
+    };
+    auto push = [&](std::uint32_t id, std::uint16_t depth, const std::uint8_t* b, std::size_t len) {
+      std::memcpy(push_slot(id, depth, len), b, len);
     };
 
     World w0 = c_.initial();
     const std::size_t len0 = c_.encode(w0, buf_.data());
-    visited.insert(buf_.data(), len0, detail::fingerprint(buf_.data(), len0), 0);
+    visited.insert(buf_.data(), len0, c_.fingerprint(buf_.data()), 0);
     std::uint64_t states = 1;
     if (keep_parents_) parents_.push_back({0, 0});
     if (graph) busy_.push_back(busy_mask(w0));
@@ -621,6 +632,7 @@ class Checker {
       std::memcpy(&id, rec + 4, 4);
       const std::uint8_t* prec = rec + kHead;
       c_.decode(prec, w);
+      c_.hash_record(prec, hashes_);
       if (depth > res_.depth) res_.depth = depth;
 
       // Every successor: step, record, fingerprint, prefetch its slot.
@@ -632,8 +644,13 @@ class Checker {
         const std::uint16_t index = k++;
         next_.assign(w);
         if (arena.size() < used + maxlen) arena.resize(2 * arena.size() + maxlen);
+        if (deltas_.size() <= succs.size()) deltas_.resize(2 * deltas_.size() + 16);
         std::size_t len = 0;
-        if (c_.apply_encoded(w, prec, next_, a, eff_, arena.data() + used, len) == StepStatus::blocked) {
+        bool built = false;
+        std::uint64_t fp = 0;
+        std::uint8_t* out = arena.data() + used;
+        if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, deltas_[succs.size()], out, len, built, fp) ==
+            StepStatus::blocked) {
           ++res_.blocked;
           if (a.is_protocol_step()) ++blocked_protocol;
           return;
@@ -644,7 +661,8 @@ class Checker {
         sc.index = index;
         sc.off = static_cast<std::uint32_t>(used);
         sc.len = static_cast<std::uint32_t>(len);
-        sc.fp = detail::fingerprint(arena.data() + used, len);
+        sc.built = built;
+        sc.fp = fp;
         visited.prefetch(sc.fp);
         sc.stale_acted = eff_.stale_acted;
         for (const Event& e : eff_.out.events) {
@@ -655,8 +673,11 @@ class Checker {
         sc.exclusive = exclusive_roles(c_.team(), next_);
         sc.valid_quiet = valid_when_quiet(c_, next_);
         sc.busy = graph ? busy_mask(next_) : 0;
-        if (opt_.check_determinism) check_determinism_fast(w, prec, a, id, index, arena.data() + used, len);
-        used += len;
+        if (opt_.check_determinism) {
+          if (!built) c_.assemble(prec, deltas_[succs.size()], out);
+          check_determinism_fast(w, prec, a, id, index, out, len, fp);
+        }
+        if (built) used += len;
         succs.push_back(sc);
       });
       if (protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock))
@@ -665,16 +686,23 @@ class Checker {
                                 : "a robot is busy and no delivery or timer can happen");
 
       // Look them up, in order (so that "first" and "shortest" mean what they meant).
-      for (const Successor& sc : succs) {
+      for (std::size_t i = 0; i < succs.size(); ++i) {
+        const Successor& sc = succs[i];
         ++res_.transitions;
         ++lookups;
         const std::uint8_t* b = arena.data() + sc.off;
+        if (!sc.built && exact) {  // exact mode stores whole records: build it now
+          c_.assemble(prec, deltas_[i], buf_.data());
+          b = buf_.data();
+        }
         const auto [sid, inserted] = visited.insert(b, sc.len, sc.fp, static_cast<std::uint32_t>(states));
         if (inserted) {
           ++states;
           if (keep_parents_) parents_.push_back({id, sc.index});
           if (graph) busy_.push_back(sc.busy);
-          push(sid, static_cast<std::uint16_t>(depth + 1), b, sc.len);
+          std::uint8_t* slot = push_slot(sid, static_cast<std::uint16_t>(depth + 1), sc.len);
+          if (sc.built || exact) std::memcpy(slot, b, sc.len);
+          else c_.assemble(prec, deltas_[i], slot);
         }
         if (graph && sc.action.is_protocol_step()) edges_.push_back({id, sid, label_of(w, sc.action), sc.index});
         check_successor(sc, id, inserted);
@@ -1050,6 +1078,8 @@ class Checker {
   std::vector<std::uint32_t> index_, low_;
   std::vector<std::uint8_t> on_stack_, in_;
   std::vector<std::uint8_t> buf_, buf2_;
+  typename Cluster<NodeT>::RecordHashes hashes_;          ///< of the state being expanded
+  std::vector<typename Cluster<NodeT>::Delta> deltas_;   ///< of its successors
   World next_;
   StepEffects eff_;
   Path* walk_ = nullptr;

@@ -205,6 +205,9 @@ template <class NodeT = Node>
 class Cluster {
  public:
   using node_type = NodeT;
+  /// Record sizes (words) the layout may use, and the new messages one step may send on the fast path.
+  static constexpr std::size_t kMaxNodeWords = 5, kMaxMsgWords = 2, kMaxHeaderWords = 2, kMaxDurableWords = 1,
+                               kMaxFresh = 16;
 
   explicit Cluster(ClusterSpec spec) : spec_(std::move(spec)) {
     const std::string err = check_spec(spec_);
@@ -292,14 +295,114 @@ class Cluster {
   /// order-independent questions (roles, phases, quietness) and the encoding for everything else.
   StepStatus apply_encoded(const World& parent, const std::uint8_t* parent_rec, World& w, const Action& a,
                            StepEffects& eff, std::uint8_t* out, std::size_t& len) const {
+    RecordHashes ph;
+    hash_record(parent_rec, ph);
+    Delta d;
+    bool built = false;
+    std::uint64_t fp = 0;
+    if (apply_fingerprinted(parent, ph, w, a, eff, d, out, len, built, fp) == StepStatus::blocked)
+      return StepStatus::blocked;
+    if (!built) len = assemble(parent_rec, d, out);
+    return StepStatus::ok;
+  }
+
+  // ---- fingerprints -------------------------------------------------------------------------------
+
+  /// A state's fingerprint is the sum (mod 2^64) of a 64-bit hash of each component of its canonical
+  /// record: the header, each robot's node record and durable record (hashed with the robot's slot),
+  /// each in-flight message record (with its count; under --fifo also with its position on its link).
+  /// It is a function of the canonical state alone, and a step that changes one robot and a few
+  /// messages changes it by swapping a few component hashes, so the explorer fingerprints a successor
+  /// without building its record (apply_fingerprinted), and builds the record only for a new state.
+  /// The components of a record form a set (equal messages are merged into one record with a count;
+  /// FIFO copies differ by position), so two different states differ in some component, whose hash
+  /// enters one sum and not the other: with hashes that behave as independent uniform values the
+  /// sums collide with probability 2^-64 per pair, the assumption behind TLC's collision estimate.
+  std::uint64_t fingerprint(const std::uint8_t* rec) const {
+    RecordHashes h;
+    hash_record(rec, h);
+    return h.total;
+  }
+
+  /// The component hashes of a record (see fingerprint()), kept per expanded state.
+  struct RecordHashes {
+    std::uint64_t total = 0, header = 0;
+    std::uint64_t node[kMaxRobots], durable[kMaxRobots], msg[kMaxInFlight];
+    std::uint64_t key[kMaxInFlight][kMaxMsgWords];  ///< the message records
+    std::uint8_t pos[kMaxInFlight];                 ///< FIFO: a message's position on its link
+    std::uint8_t on_link[kMaxRobots * kMaxRobots];  ///< FIFO: messages per link (from * robots + to)
+    std::size_t msg_at = 0;                         ///< word offset of the first message record
+  };
+  void hash_record(const std::uint8_t* rec, RecordHashes& h) const {
+    const Layout& L = lay_;
+    std::uint8_t crashes = 0, nmsg = 0;
+    header_counts(rec, crashes, nmsg);
+    std::size_t at = L.header_words;
+    h.header = component_hash(rec, L.header_words, kTagHeader);
+    std::uint64_t total = h.header;
+    for (RobotId r = 0; r < n_; ++r, at += L.node_words) {
+      h.node[r] = component_hash(rec + 8 * at, L.node_words, kTagNode + r);
+      total += h.node[r];
+    }
+    if (crashes > 0)
+      for (RobotId r = 0; r < n_; ++r, at += L.durable_words) {
+        h.durable[r] = component_hash(rec + 8 * at, L.durable_words, kTagDurable + r);
+        total += h.durable[r];
+      }
+    h.msg_at = at;
+    const bool fifo = spec_.bounds.fifo;
+    if (fifo) std::memset(h.on_link, 0, std::size_t{n_} * n_);
+    for (std::size_t j = 0; j < nmsg; ++j, at += L.msg_words) {
+      std::uint64_t tag = kTagMessage;
+      std::uint64_t* key = h.key[j];
+      key[1] = 0;
+      std::memcpy(key, rec + 8 * at, 8 * L.msg_words);
+      if (fifo) {
+        h.pos[j] = h.on_link[link_of(key)]++;
+        tag += h.pos[j];
+      }
+      h.msg[j] = component_hash(key, L.msg_words, tag);
+      total += h.msg[j];
+    }
+    h.total = total;
+  }
+
+  /// The words of a successor's record that differ from its parent's (see prepare_delta).
+  struct Delta {
+    std::uint64_t header[kMaxHeaderWords], node[kMaxNodeWords], durable[kMaxDurableWords];
+    std::uint64_t changed[kMaxMsgWords];           ///< the acted-on message, its count changed
+    std::uint64_t fresh[kMaxFresh][kMaxMsgWords];  ///< the new messages, in record order
+    RobotId actor = kNoRobot;
+    bool on_message = false, removed = false, durable_too = false;
+    std::uint16_t arg = 0;
+    std::uint8_t nfresh = 0, nmsg = 0, parent_nmsg = 0;
+  };
+
+  /// apply_encoded() without building the record where it can: gives the successor's fingerprint and
+  /// either its record in `out` (`built`; `len` its length) or the delta from the parent's record in
+  /// `d` (`len` the length of the record assemble() will write).
+  StepStatus apply_fingerprinted(const World& parent, const RecordHashes& ph, World& w,
+                                 const Action& a, StepEffects& eff, Delta& d, std::uint8_t* out, std::size_t& len,
+                                 bool& built, std::uint64_t& fp) const {
     if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
     bool full = !delta_ok_ || a.kind == ActionKind::crash || a.kind == ActionKind::partition ||
                 a.kind == ActionKind::advance;
     if (canonical_values(w)) full = true;
-    if (!full && encode_delta(parent, parent_rec, w, a, eff.actor, out, len)) return StepStatus::ok;
+    if (!full && prepare_delta(parent, ph, w, a, eff.actor, d, fp)) {
+      built = false;
+      len = 8 * (lay_.header_words + n_ * lay_.node_words + (d.durable_too ? n_ * lay_.durable_words : 0) +
+                 std::size_t{d.nmsg} * lay_.msg_words);
+      return StepStatus::ok;
+    }
     normalise_network(w);
     len = encode(w, out);
+    fp = fingerprint(out);
+    built = true;
     return StepStatus::ok;
+  }
+  /// Writes the record of a successor that apply_fingerprinted() left as a delta; returns its length.
+  std::size_t assemble(const std::uint8_t* parent_rec, const Delta& d, std::uint8_t* out) const {
+    return assemble_delta(parent_rec, d, out);
   }
 
   /// One step without canonicalisation (apply() = step() + canonicalise()).
@@ -552,7 +655,6 @@ class Cluster {
   // Encodings are word-aligned bit fields: a header, a record per node (and per durable record while a
   // crash is in the budget), a record per in-flight message. Widths follow from the spec (see
   // build_layout); a value that does not fit is a bug, reported rather than silently aliased.
-  static constexpr std::size_t kMaxNodeWords = 5, kMaxMsgWords = 2, kMaxHeaderWords = 2;
   static constexpr std::size_t kScratchWords = kMaxHeaderWords + kMaxRobots * (kMaxNodeWords + 1) + kMaxInFlight * kMaxMsgWords;
   static constexpr std::size_t kScratch = 8 * kScratchWords;
 
@@ -654,7 +756,8 @@ class Cluster {
     L.node_words = words(node);
     L.durable_words = words(durable);
     L.msg_words = words(msg);
-    if (L.header_words > kMaxHeaderWords || L.node_words > kMaxNodeWords || L.msg_words > kMaxMsgWords)
+    if (L.header_words > kMaxHeaderWords || L.node_words > kMaxNodeWords || L.msg_words > kMaxMsgWords ||
+        L.durable_words > kMaxDurableWords)
       throw std::invalid_argument("the explorer's state encoding cannot hold this configuration");
   }
   std::uint64_t count_mask() const { return (std::uint64_t{1} << lay_.count) - 1; }
@@ -718,6 +821,43 @@ class Cluster {
     for (std::size_t j = lay_.msg_words; j-- > 1;)
       if (a[j] != b[j]) return false;
     return ((a[0] ^ b[0]) & ~count_mask()) == 0;
+  }
+
+  // The link (from * robots + to) of a packed message record.
+  std::size_t link_of(const std::uint64_t* key) const {
+    const unsigned at = lay_.count + 4, w = lay_.from;
+    const std::uint64_t mask = (std::uint64_t{1} << w) - 1;
+    return static_cast<std::size_t>(((key[0] >> at) & mask) * n_ + ((key[0] >> (at + w)) & mask));
+  }
+  // The crash budget (it decides whether durable records are present) and the message count of a record.
+  void header_counts(const std::uint8_t* rec, std::uint8_t& crashes, std::uint8_t& nmsg) const {
+    const Layout& L = lay_;
+    BitReader br{rec};
+    for (RobotId r = 0; r < n_; ++r) br.get(L.attempts);
+    br.get(L.drops);
+    br.get(L.dups);
+    crashes = static_cast<std::uint8_t>(br.get(L.crashes));
+    br.get(L.partitions);
+    nmsg = static_cast<std::uint8_t>(br.get(L.nmsg));
+  }
+
+  // Component hashes (see fingerprint()): SplitMix64's finaliser, a bijection with full avalanche,
+  // chained over the words with the component's kind and slot mixed in before and after.
+  static constexpr std::uint64_t kTagHeader = 1, kTagNode = 0x10, kTagDurable = 0x20, kTagMessage = 0x100;
+  [[gnu::always_inline]] static std::uint64_t mix64(std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  [[gnu::always_inline]] static std::uint64_t component_hash(const void* words, std::size_t n, std::uint64_t tag) {
+    const auto* b = static_cast<const std::uint8_t*>(words);
+    std::uint64_t h = tag * 0x9E3779B97F4A7C15ull;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint64_t v;
+      std::memcpy(&v, b + 8 * i, 8);
+      h = mix64(h + v);
+    }
+    return mix64(h + tag * 0xD6E8FEB86659FD93ull + 0x2545F4914F6CDD1Dull);
   }
 
   static std::uint64_t seed_for(RobotId r, unsigned incarnation) {
@@ -1044,132 +1184,143 @@ class Cluster {
     bw.align();
   }
 
-  // The record of a successor from its parent's record: only the header, the stepping robot's records
-  // and the changed messages are packed anew; the rest is copied. Valid when nothing outside the actor
-  // and the network changed (apply_encoded decides). Returns false when the merge meets two copies of
-  // one message (never expected: the caller then takes the full path, whose merge rule is the model's).
-  bool encode_delta(const World& parent, const std::uint8_t* prec, const World& w, const Action& a, RobotId actor,
-                    std::uint8_t* out, std::size_t& len) const {
+  // The record of a successor from its parent's record, in two halves. prepare_delta packs what changed
+  // (the header, the stepping robot's records, the acted-on message, the new messages, sorted) and
+  // gives the successor's fingerprint from the parent's by swapping the changed components' hashes;
+  // assemble() then writes the record (copying the rest from the parent's, merging the network), which
+  // the explorer does only for states it has not seen. Valid when nothing outside the actor and the
+  // network changed (apply_encoded decides). Returns false when a new message is another copy of one
+  // in flight (never expected: the caller then takes the full path, whose merge rule is the model's).
+  bool prepare_delta(const World& parent, const RecordHashes& ph, const World& w,
+                     const Action& a, RobotId actor, Delta& d, std::uint64_t& fp) const {
     const Layout& L = lay_;
-    std::uint64_t words[kScratchWords];
-    BitWriter hw{words};
-    pack_header(w, hw);
-    std::uint64_t bad = hw.bad;
-    std::size_t at = L.header_words;
-    const std::size_t nodes = n_ * L.node_words + (w.crashes_left > 0 ? n_ * L.durable_words : 0);
-    std::memcpy(words + at, prec + 8 * L.header_words, 8 * nodes);
+    const bool fifo = spec_.bounds.fifo;
+    const std::size_t mw = L.msg_words;
+    std::uint64_t bad = 0;
+    {
+      BitWriter hw{d.header};
+      pack_header(w, hw);
+      bad |= hw.bad;
+    }
+    std::uint64_t h = ph.total - ph.header + component_hash(d.header, L.header_words, kTagHeader);
+    d.actor = actor;
+    d.durable_too = w.crashes_left > 0;
     if (actor != kNoRobot) {
-      BitWriter nw{words + at + actor * L.node_words};
+      BitWriter nw{d.node};
       pack_node(w, actor, nw);
       bad |= nw.bad;
-      if (w.crashes_left > 0) {
-        BitWriter dw{words + at + n_ * L.node_words + actor * L.durable_words};
+      h += component_hash(d.node, L.node_words, kTagNode + actor) - ph.node[actor];
+      if (d.durable_too) {
+        BitWriter dw{d.durable};
         pack_durable(w, actor, dw);
         bad |= dw.bad;
+        h += component_hash(d.durable, L.durable_words, kTagDurable + actor) - ph.durable[actor];
       }
     }
-    at += nodes;
-    // The parent's messages (sorted), with the acted-on entry changed; then the new ones, sorted.
-    const std::uint8_t* pm = prec + 8 * at;
-    const std::size_t mw = L.msg_words;
+    d.parent_nmsg = parent.nmsg;
+    d.on_message = a.kind == ActionKind::deliver || a.kind == ActionKind::drop || a.kind == ActionKind::duplicate;
+    d.removed = false;
+    d.arg = a.arg;
     std::size_t base = parent.nmsg;
-    const bool on_message = a.kind == ActionKind::deliver || a.kind == ActionKind::drop || a.kind == ActionKind::duplicate;
-    std::uint64_t changed[2] = {0, 0};
-    bool removed = false;
-    if (on_message) {
-      std::memcpy(changed, pm + 8 * mw * a.arg, 8 * mw);
-      const std::uint64_t c = changed[0] & count_mask();
-      if (a.kind == ActionKind::duplicate) {
-        changed[0] = (changed[0] & ~count_mask()) | (c + 1);
-        bad |= (c + 1) >> L.count;
-      } else if (c > 1) {
-        changed[0] = (changed[0] & ~count_mask()) | (c - 1);
+    // The link position that a message removed from its link frees (FIFO: later ones move up).
+    std::size_t removed_link = SIZE_MAX;
+    if (d.on_message) {
+      std::memcpy(d.changed, ph.key[a.arg], sizeof d.changed);
+      const std::uint64_t c = d.changed[0] & count_mask();
+      const std::uint64_t tag = fifo ? kTagMessage + ph.pos[a.arg] : kTagMessage;
+      h -= ph.msg[a.arg];
+      if (a.kind == ActionKind::duplicate || c > 1) {
+        const std::uint64_t c2 = a.kind == ActionKind::duplicate ? c + 1 : c - 1;
+        bad |= c2 >> L.count;
+        d.changed[0] = (d.changed[0] & ~count_mask()) | c2;
+        h += component_hash(d.changed, mw, tag);
       } else {
-        removed = true;
+        d.removed = true;
         --base;
+        if (fifo) {
+          removed_link = link_of(d.changed);
+          for (std::size_t j = a.arg + 1; j < parent.nmsg && link_of(ph.key[j]) == removed_link; ++j)
+            h += component_hash(ph.key[j], mw, kTagMessage + ph.pos[j] - 1) - ph.msg[j];
+        }
       }
     }
-    std::uint64_t fresh[kMaxInFlight][2];
-    std::size_t nfresh = 0;
-    if (spec_.bounds.fifo) {
-      // Per-link FIFO: grouped by link, arrival order kept within one (normalise_network's stable
-      // sort), so a new message goes after every message already on its link.
-      for (std::size_t k = base; k < w.nmsg; ++k) {
-        pack_message(w.net[k], fresh[nfresh], bad);
-        std::size_t j = nfresh++;
-        while (j > 0 && link_less(fresh[j], fresh[j - 1])) {
-          std::swap(fresh[j][0], fresh[j - 1][0]);
-          std::swap(fresh[j][1], fresh[j - 1][1]);
-          --j;
-        }
-      }
-      std::size_t f = 0;
-      std::uint64_t old[2] = {0, 0};
-      for (std::size_t j = 0; j < parent.nmsg; ++j) {
-        if (on_message && j == a.arg) {
-          if (removed) continue;
-          old[0] = changed[0];
-          old[1] = changed[1];
-        } else {
-          std::memcpy(old, pm + 8 * mw * j, 8 * mw);
-        }
-        while (f < nfresh && link_less(fresh[f], old)) {
-          std::memcpy(words + at, fresh[f++], 8 * mw);
-          at += mw;
-        }
-        std::memcpy(words + at, old, 8 * mw);
-        at += mw;
-      }
-      for (; f < nfresh; ++f) {
-        std::memcpy(words + at, fresh[f], 8 * mw);
-        at += mw;
-      }
-      if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
-      std::memcpy(out, words, 8 * at);
-      len = 8 * at;
-      return true;
-    }
+    const std::size_t nfresh = w.nmsg - base;
+    if (nfresh > kMaxFresh) return false;
+    d.nfresh = static_cast<std::uint8_t>(nfresh);
+    d.nmsg = w.nmsg;
+    std::uint8_t added[kMaxRobots * kMaxRobots];  // FIFO: new messages per link so far
+    if (fifo)
+      for (std::size_t k = base; k < w.nmsg; ++k) added[w.net[k].msg.from * n_ + w.net[k].msg.to] = 0;
     for (std::size_t k = base; k < w.nmsg; ++k) {
-      std::uint64_t key[2] = {0, 0};
+      std::uint64_t key[kMaxMsgWords] = {0, 0};
       pack_message(w.net[k], key, bad);
-      std::size_t j = nfresh++;
-      while (j > 0 && key_less(key, fresh[j - 1])) {
-        fresh[j][0] = fresh[j - 1][0];
-        fresh[j][1] = fresh[j - 1][1];
+      if (fifo) {
+        // Appended to its link, after every message already on it.
+        const std::size_t link = link_of(key);
+        const std::size_t pos = ph.on_link[link] - (link == removed_link ? 1 : 0) + added[link]++;
+        h += component_hash(key, mw, kTagMessage + pos);
+      } else {
+        // Another copy of a message in flight: the full path merges them (never expected).
+        for (std::size_t j = 0; j < parent.nmsg; ++j) {
+          if (d.on_message && j == a.arg) continue;
+          if (key_same_message(key, ph.key[j])) return false;
+        }
+        if (d.on_message && !d.removed && key_same_message(key, d.changed)) return false;
+        h += component_hash(key, mw, kTagMessage);
+      }
+      // Insertion into the sorted new messages (FIFO: by link, arrival order kept).
+      std::size_t j = k - base;
+      while (j > 0 && (fifo ? link_less(key, d.fresh[j - 1]) : key_less(key, d.fresh[j - 1]))) {
+        std::memcpy(d.fresh[j], d.fresh[j - 1], sizeof d.fresh[j]);
         --j;
       }
-      fresh[j][0] = key[0];
-      fresh[j][1] = key[1];
+      if (!fifo && j > 0 && key_same_message(key, d.fresh[j - 1])) return false;
+      if (!fifo && j + 1 < nfresh && j < k - base && key_same_message(key, d.fresh[j + 1])) return false;
+      std::memcpy(d.fresh[j], key, sizeof key);
     }
+    if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
+    fp = h;
+    return true;
+  }
+
+  // The order of the network records: by content, or (FIFO) by link with arrival order kept.
+  bool record_less(const std::uint64_t* a, const std::uint64_t* b) const {
+    return spec_.bounds.fifo ? link_less(a, b) : key_less(a, b);
+  }
+
+  std::size_t assemble_delta(const std::uint8_t* prec, const Delta& d, std::uint8_t* out) const {
+    const Layout& L = lay_;
+    const std::size_t mw = L.msg_words;
+    std::size_t at = 0;
+    auto put = [&](const void* src, std::size_t words) {
+      std::memcpy(out + 8 * at, src, 8 * words);
+      at += words;
+    };
+    put(d.header, L.header_words);
+    const std::size_t nodes = n_ * L.node_words + (d.durable_too ? n_ * L.durable_words : 0);
+    std::memcpy(out + 8 * at, prec + 8 * at, 8 * nodes);
+    if (d.actor != kNoRobot) {
+      std::memcpy(out + 8 * (at + d.actor * L.node_words), d.node, 8 * L.node_words);
+      if (d.durable_too)
+        std::memcpy(out + 8 * (at + n_ * L.node_words + d.actor * L.durable_words), d.durable, 8 * L.durable_words);
+    }
+    at += nodes;
+    // One merge of the parent's messages (sorted; the acted-on one changed or gone) with the new ones.
+    const std::uint8_t* pm = prec + 8 * at;
     std::size_t f = 0;
-    std::uint64_t old[2] = {0, 0};
-    for (std::size_t j = 0; j < parent.nmsg; ++j) {
-      if (on_message && j == a.arg) {
-        if (removed) continue;
-        old[0] = changed[0];
-        old[1] = changed[1];
+    std::uint64_t old[kMaxMsgWords] = {0, 0};
+    for (std::size_t j = 0; j < d.parent_nmsg; ++j) {
+      if (d.on_message && j == d.arg) {
+        if (d.removed) continue;
+        std::memcpy(old, d.changed, sizeof old);
       } else {
         std::memcpy(old, pm + 8 * mw * j, 8 * mw);
       }
-      while (f < nfresh && key_less(fresh[f], old)) {
-        if (f > 0 && key_same_message(fresh[f], fresh[f - 1])) return false;
-        std::memcpy(words + at, fresh[f++], 8 * mw);
-        at += mw;
-      }
-      if (f < nfresh && key_same_message(fresh[f], old)) return false;
-      if (f > 0 && key_same_message(fresh[f - 1], old)) return false;
-      std::memcpy(words + at, old, 8 * mw);
-      at += mw;
+      while (f < d.nfresh && record_less(d.fresh[f], old)) put(d.fresh[f++], mw);
+      put(old, mw);
     }
-    for (; f < nfresh; ++f) {
-      if (f > 0 && key_same_message(fresh[f], fresh[f - 1])) return false;
-      std::memcpy(words + at, fresh[f], 8 * mw);
-      at += mw;
-    }
-    if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
-    std::memcpy(out, words, 8 * at);
-    len = 8 * at;
-    return true;
+    for (; f < d.nfresh; ++f) put(d.fresh[f], mw);
+    return 8 * at;
   }
 
   std::size_t encode_plain(const World& w, std::uint8_t* out) const {
