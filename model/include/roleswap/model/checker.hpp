@@ -146,6 +146,17 @@ inline void table_free(void* p, std::size_t bytes) {
   else munmap(p, bytes);
 }
 
+/// Asks for the cache line at p. Not __builtin_prefetch: GCC 12 finds the wrapper that calls it free of
+/// side effects and deletes the call (the table's prefetches were absent from the binary).
+inline void prefetch_line(const void* p) {
+#if defined(__x86_64__) || defined(__i386__)
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(p)));
+#else
+  __builtin_prefetch(p, 0, 3);
+  asm volatile("" : : "r"(p));
+#endif
+}
+
 /// A set of 64-bit fingerprints (optionally each with a 32-bit state id): open addressing over
 /// buckets of eight slots (one cache line), probed bucket by bucket, kept at most 90 % full and grown
 /// by half, so that it never uses more than 8 / 0.6 = 13.3 bytes per fingerprint (plus 4 for an id).
@@ -165,7 +176,7 @@ class FingerprintTable {
     const auto buckets = static_cast<std::size_t>(static_cast<double>(n) / (kMaxLoad * 8)) + 1;
     if (buckets > buckets_) rebuild(buckets);
   }
-  void prefetch(std::uint64_t fp) const { __builtin_prefetch(slots_ + 8 * bucket(fix(fp)), 0, 3); }
+  void prefetch(std::uint64_t fp) const { prefetch_line(slots_ + 8 * bucket(fix(fp))); }
   /// {id, inserted}: the stored id when present, else `next_id` (stored).
   std::pair<std::uint32_t, bool> insert(std::uint64_t fp, std::uint32_t next_id) {
     if (count_ >= limit_) rebuild(buckets_ + buckets_ / 2);
@@ -516,10 +527,11 @@ class Checker {
     Action action;
     std::uint16_t index;
     std::uint16_t busy;
-    std::uint32_t off, len;  ///< built: the record in the arena; else its length (the delta is in deltas_)
+    std::uint32_t off, len;  ///< built: the record in the arena; else its length (the delta is in the batch)
     std::uint64_t fp;
     bool built;              ///< the record exists (the full path); else only its delta
     std::uint32_t roles_moved;
+    std::uint32_t label;  ///< graph: the fairness label of a protocol step
     bool stale_acted, commit, exclusive, valid_quiet;
   };
 
@@ -565,6 +577,19 @@ class Checker {
     if (!same) report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
   }
 
+  // The successors of one expanded state, fingerprinted (their table slots prefetched) before any is
+  // looked up.
+  struct Batch {
+    std::uint32_t id = 0;
+    std::uint16_t depth = 0;
+    bool deadlock = false, blocked_protocol = false;
+    std::vector<Successor> succs;
+    std::vector<std::uint8_t> arena;  ///< records of the successors built on the full path
+    std::size_t used = 0;
+    std::vector<typename Cluster<NodeT>::Delta> deltas;  ///< the others' deltas from the parent's record
+    std::vector<std::uint8_t> prec;                      ///< the parent's record
+  };
+
   void explore(detail::Visited::Mode mode, bool graph) {
     detail::Visited visited(mode);
     const std::size_t maxlen = c_.max_encoded_size();
@@ -572,6 +597,10 @@ class Checker {
     buf2_.resize(maxlen + 16);
     const bool lifo = opt_.search == SearchKind::dfs;
     const bool exact = mode == detail::Visited::Mode::exact;
+    // BFS looks a batch up only after the next state's batch is built, so that the prefetches have a
+    // whole expansion's time to arrive (the table is far bigger than the caches). DFS's order depends on
+    // each lookup at once, and --check-determinism reports as it builds.
+    const bool pipelined = !lifo && !opt_.check_determinism;
     // Frontier records: [u16 total length][u16 depth][u32 id][encoding]. BFS: one FIFO; DFS: a stack.
     constexpr std::size_t kHead = 8;
     detail::RecordQueue queue;
@@ -610,47 +639,30 @@ class Checker {
     std::uint64_t lookups = 0;
     auto last_progress = start_;
     World w;
-    std::vector<Successor> succs;
-    std::vector<std::uint8_t> arena(64 * maxlen);
+    Batch batches[2];
+    Batch* building = &batches[0];
+    Batch* pending = nullptr;  // built, not yet looked up
     bool stopped = false;
-    while (!stopped) {
-      const std::uint8_t* rec;
-      if (lifo) {
-        if (stack_at.empty()) break;
-        const std::size_t at = stack_at.back();
-        stack_at.pop_back();
-        popped.assign(stack.begin() + static_cast<std::ptrdiff_t>(at), stack.end());
-        stack.resize(at);
-        rec = popped.data();
-      } else {
-        if (queue.empty()) break;
-        rec = queue.pop();
-      }
-      std::uint16_t depth;
-      std::uint32_t id;
-      std::memcpy(&depth, rec + 2, 2);
-      std::memcpy(&id, rec + 4, 4);
-      const std::uint8_t* prec = rec + kHead;
-      c_.decode(prec, w);
-      c_.hash_record(prec, hashes_);
-      if (depth > res_.depth) res_.depth = depth;
 
-      // Every successor: step, record, fingerprint, prefetch its slot.
-      succs.clear();
-      std::size_t used = 0;
+    // Every successor of the state in `prec` (decoded in w): step, fingerprint, prefetch its slot.
+    auto build = [&](Batch& bt, const std::uint8_t* prec, std::size_t prec_len) {
+      bt.succs.clear();
+      bt.used = 0;
+      bt.prec.assign(prec, prec + prec_len);  // kept: the records of new successors are built from it later
+      c_.hash_record(prec, hashes_);
       std::uint16_t k = 0;
       std::size_t protocol_steps = 0, blocked_protocol = 0;
       c_.for_each_action(w, [&](const Action& a) {
         const std::uint16_t index = k++;
         next_.assign(w);
-        if (arena.size() < used + maxlen) arena.resize(2 * arena.size() + maxlen);
-        if (deltas_.size() <= succs.size()) deltas_.resize(2 * deltas_.size() + 16);
+        if (bt.arena.size() < bt.used + maxlen) bt.arena.resize(2 * bt.arena.size() + maxlen);
+        if (bt.deltas.size() <= bt.succs.size()) bt.deltas.resize(2 * bt.deltas.size() + 16);
         std::size_t len = 0;
         bool built = false;
         std::uint64_t fp = 0;
-        std::uint8_t* out = arena.data() + used;
-        if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, deltas_[succs.size()], out, len, built, fp) ==
-            StepStatus::blocked) {
+        std::uint8_t* out = bt.arena.data() + bt.used;
+        auto& delta = bt.deltas[bt.succs.size()];
+        if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, delta, out, len, built, fp) == StepStatus::blocked) {
           ++res_.blocked;
           if (a.is_protocol_step()) ++blocked_protocol;
           return;
@@ -659,7 +671,7 @@ class Checker {
         Successor sc{};
         sc.action = a;
         sc.index = index;
-        sc.off = static_cast<std::uint32_t>(used);
+        sc.off = static_cast<std::uint32_t>(bt.used);
         sc.len = static_cast<std::uint32_t>(len);
         sc.built = built;
         sc.fp = fp;
@@ -673,42 +685,50 @@ class Checker {
         sc.exclusive = exclusive_roles(c_.team(), next_);
         sc.valid_quiet = valid_when_quiet(c_, next_);
         sc.busy = graph ? busy_mask(next_) : 0;
+        sc.label = graph && a.is_protocol_step() ? label_of(w, a) : 0;
         if (opt_.check_determinism) {
-          if (!built) c_.assemble(prec, deltas_[succs.size()], out);
-          check_determinism_fast(w, prec, a, id, index, out, len, fp);
+          if (!built) c_.assemble(prec, delta, out);
+          check_determinism_fast(w, prec, a, bt.id, index, out, len, fp);
         }
-        if (built) used += len;
-        succs.push_back(sc);
+        if (built) bt.used += len;
+        bt.succs.push_back(sc);
       });
-      if (protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock))
-        report(Property::deadlock, path_to(id),
-               blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
-                                : "a robot is busy and no delivery or timer can happen");
+      bt.deadlock = protocol_steps == 0 && busy_mask(w) != 0;
+      bt.blocked_protocol = blocked_protocol != 0;
+    };
 
-      // Look them up, in order (so that "first" and "shortest" mean what they meant).
-      for (std::size_t i = 0; i < succs.size(); ++i) {
-        const Successor& sc = succs[i];
+    // Looks a batch up, in order (so that "first" and "shortest" mean what they meant), then decides
+    // whether to stop.
+    auto flush = [&](Batch& bt) {
+      if (bt.depth > res_.depth) res_.depth = bt.depth;
+      if (bt.deadlock && !violated(Property::deadlock))
+        report(Property::deadlock, path_to(bt.id),
+               bt.blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
+                                   : "a robot is busy and no delivery or timer can happen");
+      const std::uint8_t* prec = bt.prec.data();
+      for (std::size_t i = 0; i < bt.succs.size(); ++i) {
+        const Successor& sc = bt.succs[i];
         ++res_.transitions;
         ++lookups;
-        const std::uint8_t* b = arena.data() + sc.off;
+        const std::uint8_t* b = bt.arena.data() + sc.off;
         if (!sc.built && exact) {  // exact mode stores whole records: build it now
-          c_.assemble(prec, deltas_[i], buf_.data());
+          c_.assemble(prec, bt.deltas[i], buf_.data());
           b = buf_.data();
         }
         const auto [sid, inserted] = visited.insert(b, sc.len, sc.fp, static_cast<std::uint32_t>(states));
         if (inserted) {
           ++states;
-          if (keep_parents_) parents_.push_back({id, sc.index});
+          if (keep_parents_) parents_.push_back({bt.id, sc.index});
           if (graph) busy_.push_back(sc.busy);
-          std::uint8_t* slot = push_slot(sid, static_cast<std::uint16_t>(depth + 1), sc.len);
+          std::uint8_t* slot = push_slot(sid, static_cast<std::uint16_t>(bt.depth + 1), sc.len);
           if (sc.built || exact) std::memcpy(slot, b, sc.len);
-          else c_.assemble(prec, deltas_[i], slot);
+          else c_.assemble(prec, bt.deltas[i], slot);
         }
-        if (graph && sc.action.is_protocol_step()) edges_.push_back({id, sid, label_of(w, sc.action), sc.index});
-        check_successor(sc, id, inserted);
+        if (graph && sc.action.is_protocol_step()) edges_.push_back({bt.id, sid, sc.label, sc.index});
+        check_successor(sc, bt.id, inserted);
       }
 
-      if ((states & 0xFFF) == 0 || (res_.transitions & 0x3FFF) < succs.size()) {
+      if ((states & 0xFFF) == 0 || (res_.transitions & 0x3FFF) < bt.succs.size()) {
         const auto now = std::chrono::steady_clock::now();
         const std::size_t fbytes = queue.memory_bytes() + stack.capacity();
         if (fbytes > res_.peak_frontier) res_.peak_frontier = fbytes;
@@ -717,7 +737,7 @@ class Checker {
           const double el = std::chrono::duration<double>(now - start_).count();
           std::fprintf(stderr, "states %llu  rate %.0f/s  frontier %zu states (%.1f MB)  depth %u  elapsed %.0fs\n",
                        static_cast<unsigned long long>(states), static_cast<double>(states) / el,
-                       lifo ? stack_at.size() : queue.size(), static_cast<double>(fbytes) / 1e6, depth, el);
+                       lifo ? stack_at.size() : queue.size(), static_cast<double>(fbytes) / 1e6, bt.depth, el);
         }
         if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + parents_.size() * sizeof(detail::Parent) +
                                              edges_.size() * sizeof(detail::Edge) >
@@ -739,6 +759,42 @@ class Checker {
         for (Property p : stop_when_) all = all && violated(p);
         if (all) stopped = true;
       }
+    };
+
+    while (!stopped) {
+      const std::uint8_t* rec;
+      if (lifo) {
+        if (stack_at.empty()) break;
+        const std::size_t at = stack_at.back();
+        stack_at.pop_back();
+        popped.assign(stack.begin() + static_cast<std::ptrdiff_t>(at), stack.end());
+        stack.resize(at);
+        rec = popped.data();
+      } else {
+        if (queue.empty()) {
+          if (!pending) break;
+          flush(*pending);  // its new states refill the queue
+          pending = nullptr;
+          continue;
+        }
+        rec = queue.pop();
+      }
+      std::uint16_t total;
+      std::memcpy(&total, rec, 2);
+      std::memcpy(&building->depth, rec + 2, 2);
+      std::memcpy(&building->id, rec + 4, 4);
+      const std::uint8_t* prec = rec + kHead;
+      c_.decode(prec, w);
+      build(*building, prec, total - kHead);
+      if (!pipelined) {
+        flush(*building);
+        continue;
+      }
+      // BFS: this batch's prefetches get the next expansion's time to arrive. The order of insertion
+      // is unchanged: the state just expanded was in the queue before the pending batch's new states.
+      if (pending) flush(*pending);
+      pending = building;
+      building = building == &batches[0] ? &batches[1] : &batches[0];
     }
     res_.complete = !stopped;
     res_.states = states;
@@ -1079,7 +1135,6 @@ class Checker {
   std::vector<std::uint8_t> on_stack_, in_;
   std::vector<std::uint8_t> buf_, buf2_;
   typename Cluster<NodeT>::RecordHashes hashes_;          ///< of the state being expanded
-  std::vector<typename Cluster<NodeT>::Delta> deltas_;   ///< of its successors
   World next_;
   StepEffects eff_;
   Path* walk_ = nullptr;
