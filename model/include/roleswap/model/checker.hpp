@@ -1,5 +1,5 @@
 // The explicit-state search over a Cluster: breadth-first (shortest traces), depth-first or seeded
-// random walks; a visited set of 64-bit XXH3 fingerprints (or whole states in exact mode); safety
+// random walks; a visited set of 64-bit fingerprints (Cluster::fingerprint; whole states in exact mode); safety
 // properties on every state and transition; liveness (L1, L2) on the explored graph by fair-SCC
 // analysis under strong fairness of every delivery and timer (Emerson-Lei refinement).
 #pragma once
