@@ -387,7 +387,7 @@ class Cluster {
     if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
     bool full = !delta_ok_ || a.kind == ActionKind::crash || a.kind == ActionKind::partition ||
                 a.kind == ActionKind::advance;
-    if (canonical_values(w)) full = true;
+    if (full ? canonical_values(w) : actor_canonical_values(w, eff.actor)) full = true;
     if (!full && prepare_delta(parent, ph, w, a, eff.actor, d, fp)) {
       built = false;
       len = 8 * (lay_.header_words + n_ * lay_.node_words + (d.durable_too ? n_ * lay_.durable_words : 0) +
@@ -492,6 +492,32 @@ class Cluster {
   void canonicalise(World& w) const {
     canonical_values(w);
     normalise_network(w);
+  }
+
+  /// canonical_values() after a step that changed only `actor`'s records (if any) and the network of
+  /// a canonical World: every other robot's values are canonical already.
+  bool actor_canonical_values(World& w, RobotId actor) const {
+    if (actor != kNoRobot) {
+      NodeState& s = w.node[actor];
+      if (spec_.bounds.timing == TimingModel::bounded) {
+        if (s.deadline != kNever) {
+          const TimeUs q = spec_.bounds.quantum_us;
+          TimeUs quanta = s.deadline <= 0 ? 0 : (s.deadline + q - 1) / q;
+          if (quanta > 250) quanta = 250;
+          s.deadline = quanta * q;
+        }
+      } else {
+        if (s.deadline != kNever) s.deadline = 0;
+        s.rng = 1;
+      }
+      if (w.crashes_left == 0) w.durable[actor] = Durable{};
+    }
+    bool changed = rename_lamport(w);
+    if (spec_.bounds.timing == TimingModel::ordered_timers) {
+      compact_ranks(w);
+      changed = true;
+    }
+    return changed;
   }
 
   /// canonicalise() but for the order of the network. Returns true if Lamport numbers were renamed or
