@@ -315,7 +315,7 @@ class RecordQueue {
     --count_;
     return p;
   }
-  std::size_t memory_bytes() const { return bytes_; }
+  std::size_t memory_bytes() const { return bytes_ + (spare_ ? kChunk : 0); }
 
  private:
   static constexpr std::size_t kChunk = 4u << 20;
@@ -583,6 +583,7 @@ class Checker {
     std::uint32_t id = 0;
     std::uint16_t depth = 0;
     bool deadlock = false, blocked_protocol = false;
+    std::uint64_t blocked = 0;  ///< steps that waited on a full link (counted when the batch is looked up)
     std::vector<Successor> succs;
     std::vector<std::uint8_t> arena;  ///< records of the successors built on the full path
     std::size_t used = 0;
@@ -648,6 +649,7 @@ class Checker {
     auto build = [&](Batch& bt, const std::uint8_t* prec, std::size_t prec_len) {
       bt.succs.clear();
       bt.used = 0;
+      bt.blocked = 0;
       bt.prec.assign(prec, prec + prec_len);  // kept: the records of new successors are built from it later
       c_.hash_record(prec, hashes_);
       std::uint16_t k = 0;
@@ -663,7 +665,7 @@ class Checker {
         std::uint8_t* out = bt.arena.data() + bt.used;
         auto& delta = bt.deltas[bt.succs.size()];
         if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, delta, out, len, built, fp) == StepStatus::blocked) {
-          ++res_.blocked;
+          ++bt.blocked;
           if (a.is_protocol_step()) ++blocked_protocol;
           return;
         }
@@ -701,6 +703,7 @@ class Checker {
     // whether to stop.
     auto flush = [&](Batch& bt) {
       if (bt.depth > res_.depth) res_.depth = bt.depth;
+      res_.blocked += bt.blocked;
       if (bt.deadlock && !violated(Property::deadlock))
         report(Property::deadlock, path_to(bt.id),
                bt.blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
