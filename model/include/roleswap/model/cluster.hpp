@@ -1,5 +1,7 @@
-// A cluster: N real protocol nodes plus the network between them, and the one definition of "what
-// can happen next" that the exhaustive explorer (roleswap-check) and the fuzzer share.
+// A cluster: N real protocol nodes plus the network between them, and the explorer's definition of
+// "what can happen next" (which steps are enabled). What a step does to the robots is step.hpp's
+// ProtocolStep, which the chaos fuzzer runs too (fuzz/engine.hpp): the explorer decides which steps
+// are possible, the fuzzer decides which one happens and when, both run the same step code.
 //
 //   World      the global state: every NodeState, every robot's durable record, the fault budgets and
 //              the in-flight messages (a multiset; per-link FIFO only when asked for).
@@ -23,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "roleswap/model/step.hpp"
 #include "roleswap/roleswap.hpp"
 
 namespace roleswap::model {
@@ -115,50 +118,6 @@ struct World {
   }
 };
 
-enum class ActionKind : std::uint8_t { deliver, drop, duplicate, timer, initiate, crash, partition, advance };
-inline const char* to_string(ActionKind k) {
-  switch (k) {
-    case ActionKind::deliver: return "deliver";
-    case ActionKind::drop: return "drop";
-    case ActionKind::duplicate: return "duplicate";
-    case ActionKind::timer: return "timer";
-    case ActionKind::initiate: return "initiate";
-    case ActionKind::crash: return "crash";
-    case ActionKind::partition: return "partition";
-    case ActionKind::advance: return "advance";
-  }
-  return "?";
-}
-
-/// One step. `arg` is the index of the message in World::net (deliver/drop/duplicate) or of the
-/// proposal (initiate).
-struct Action {
-  ActionKind kind = ActionKind::deliver;
-  RobotId robot = kNoRobot;
-  std::uint16_t arg = 0;
-  /// Protocol steps (deliveries, timers, time passing) are the ones fairness is about; faults and
-  /// initiations use up a budget and can never lie on a cycle.
-  bool is_protocol_step() const {
-    return kind == ActionKind::deliver || kind == ActionKind::timer || kind == ActionKind::advance;
-  }
-};
-
-/// What a step did, for the property checks and the trace.
-struct StepEffects {
-  RobotId actor = kNoRobot;  ///< the robot whose code ran (kNoRobot for pure network steps)
-  Message message{};         ///< the message delivered, dropped or duplicated
-  Output out{};              ///< what the node emitted
-  bool stale = false;        ///< S3: the delivered message was stale for its receiver
-  bool stale_acted = false;  ///< S3: ... and the receiver acted on it
-  std::uint8_t dropped = 0;  ///< messages removed by a drop or partition
-  void clear() {
-    actor = kNoRobot;
-    out.clear();
-    stale = stale_acted = false;
-    dropped = 0;
-  }
-};
-
 enum class StepStatus : std::uint8_t { ok, blocked };
 
 /// Checks that a spec is usable; returns an error message or empty.
@@ -205,6 +164,7 @@ template <class NodeT = Node>
 class Cluster {
  public:
   using node_type = NodeT;
+  using Steps = ProtocolStep<NodeT>;  ///< what a step does to the robots (step.hpp, shared with the fuzzer)
 
   explicit Cluster(ClusterSpec spec) : spec_(std::move(spec)) {
     const std::string err = check_spec(spec_);
@@ -308,16 +268,9 @@ class Cluster {
     switch (a.kind) {
       case ActionKind::deliver: {
         const Message m = w.net[a.arg].msg;
-        eff.message = m;
         remove_copy(w, a.arg);
-        const RobotId to = m.to;
-        eff.actor = to;
-        const NodeState before = w.node[to];
-        NodeT node(spec_.team, before);
-        node.receive(m, now_for_delivery(), eff.out);
-        w.node[to] = node.state();
-        judge_staleness(before, m, node.state(), eff);
-        if (!absorb(w, to, node, eff.out)) return StepStatus::blocked;
+        Steps::deliver(spec_.team, w.node.data(), w.durable.data(), m, now_for_delivery(), eff);
+        if (!absorb(w, m.to, eff.out)) return StepStatus::blocked;
         break;
       }
       case ActionKind::drop:
@@ -333,29 +286,21 @@ class Cluster {
         if (link_load(w, eff.message.from, eff.message.to) > spec_.bounds.channel_capacity) return StepStatus::blocked;
         break;
       case ActionKind::timer: {
-        eff.actor = a.robot;
-        NodeT node(spec_.team, w.node[a.robot]);
-        node.tick(fire_time(w.node[a.robot]), eff.out);
-        w.node[a.robot] = node.state();
-        if (!absorb(w, a.robot, node, eff.out)) return StepStatus::blocked;
+        Steps::timer(spec_.team, w.node.data(), w.durable.data(), a.robot, fire_time(w.node[a.robot]), eff);
+        if (!absorb(w, a.robot, eff.out)) return StepStatus::blocked;
         break;
       }
       case ActionKind::initiate: {
-        eff.actor = a.robot;
-        NodeT node(spec_.team, w.node[a.robot]);
-        const Reject why = node.initiate(spec_.proposals[a.arg], 0, eff.out);
+        const Reject why =
+            Steps::initiate(spec_.team, w.node.data(), w.durable.data(), a.robot, spec_.proposals[a.arg], 0, eff);
         (void)why;  // enabled only when idle, and every proposal is valid: always accepted
         w.attempts_left[a.robot] = static_cast<std::uint8_t>(w.attempts_left[a.robot] - 1);
-        w.node[a.robot] = node.state();
-        if (!absorb(w, a.robot, node, eff.out)) return StepStatus::blocked;
+        if (!absorb(w, a.robot, eff.out)) return StepStatus::blocked;
         break;
       }
       case ActionKind::crash: {
-        eff.actor = a.robot;
-        const NodeT node = NodeT::restarted(spec_.team, a.robot, w.durable[a.robot],
-                                            seed_for(a.robot, w.durable[a.robot].incarnation + 1u), 0);
-        w.node[a.robot] = node.state();
-        w.durable[a.robot] = node.durable();  // the host persists the new incarnation at once
+        Steps::crash(spec_.team, w.node.data(), w.durable.data(), a.robot,
+                     seed_for(a.robot, w.durable[a.robot].incarnation + 1u), 0, eff);
         w.timer_rank[a.robot] = 0;
         note_timer(w, a.robot);
         w.crashes_left = static_cast<std::uint8_t>(w.crashes_left - 1);
@@ -528,24 +473,6 @@ class Cluster {
     if (!with_count) key[0] &= ~count_mask();
     std::memcpy(out, key, 8 * lay_.msg_words);
     return 8 * lay_.msg_words;
-  }
-
-  // ---- observers used by the properties -------------------------------------------------------------
-
-  /// Quiet (S2): nothing in flight and no robot locked or initiating.
-  static bool quiet(const World& w) {
-    if (w.nmsg != 0) return false;
-    for (RobotId r = 0; r < w.robots; ++r) {
-      const Phase p = w.node[r].phase;
-      if (p != Phase::idle && p != Phase::backoff) return false;
-    }
-    return true;
-  }
-  /// A robot waiting to repair: idle, role-less, timer armed (hardened).
-  static bool repair_pending(const World& w) {
-    for (RobotId r = 0; r < w.robots; ++r)
-      if (w.node[r].phase == Phase::idle && w.node[r].role == kNoRole && w.node[r].deadline != kNever) return true;
-    return false;
   }
 
  private:
@@ -815,9 +742,9 @@ class Cluster {
     }
   }
 
-  // After a node step: persist, stamp the timer order, and put the output on the network.
-  bool absorb(World& w, RobotId r, const NodeT& node, const Output& out) const {
-    if (out.persist) w.durable[r] = node.durable();
+  // After a node step (ProtocolStep ran the code and persisted): stamp the timer order, and put the
+  // output on the network.
+  bool absorb(World& w, RobotId r, const Output& out) const {
     note_timer(w, r);
     for (const Message& m : out.messages) {
       bool merged = false;
@@ -838,34 +765,6 @@ class Cluster {
       f.age = 0;
     }
     return true;
-  }
-
-  // S3: a delivered message is stale if it is not a LOCK and names an attempt other than the
-  // receiver's current one, or is a LOCK not above the attempt the receiver last accepted (its
-  // promise, for the hardened variant; the attempt it last joined, for the paper's). A stale message
-  // may be refused or answered (replies to its sender about its attempt) and may raise the Lamport
-  // counter; anything else is acting upon it.
-  void judge_staleness(const NodeState& before, const Message& m, const NodeState& after, StepEffects& eff) const {
-    const bool hardened = spec_.team.variant == Variant::hardened;
-    bool stale = false;
-    if (m.type == MsgType::lock) {
-      const bool has_accepted = before.attempt.valid() && (hardened || before.attempt.initiator != before.self);
-      stale = has_accepted && !(before.attempt < m.attempt) && !(before.attempt == m.attempt);
-      // A duplicate LOCK of the attempt the receiver is in is answered again: also only a reply.
-      if (before.attempt == m.attempt) stale = true;
-    } else {
-      stale = !(m.attempt == before.attempt);
-    }
-    if (!stale) return;
-    eff.stale = true;
-    NodeState expect = before;
-    expect.seq = after.seq;
-    bool acted = !(expect == after);
-    for (const Event& e : eff.out.events)
-      if (e.kind != EventKind::message_rejected) acted = true;
-    for (const Message& r : eff.out.messages)
-      if (r.to != m.from || !(r.attempt == m.attempt)) acted = true;
-    eff.stale_acted = acted;
   }
 
   // Lamport numbers matter only through their order, equality and "+1": renaming them by an

@@ -50,19 +50,53 @@ inline const char* describe(Property p) {
   return "?";
 }
 
-/// S1 on one state.
-inline bool exclusive_roles(const TeamConfig& cfg, const World& w) {
-  return check_assignment(cfg, w.holdings(), /*require_complete=*/false) == AssignmentError::ok;
+// ---- the safety properties on the robots' states (shared with the fuzzer, fuzz/engine.hpp) ------
+// S3 is judged per delivery, in the step itself (step.hpp judge_staleness).
+
+/// S1 on the roles the robots hold: no role held twice, pinned roles only by their pin.
+inline bool exclusive_roles(const TeamConfig& cfg, const Assignment& holdings) {
+  return check_assignment(cfg, holdings, /*require_complete=*/false) == AssignmentError::ok;
 }
+
+/// A robot is in an attempt (so the team is not quiet) unless it is idle or backing off.
+inline bool in_attempt(const NodeState& s) { return s.phase != Phase::idle && s.phase != Phase::backoff; }
+
+/// A role-less robot with its timer armed, idle (its repair is due) or backing off (its retry carries
+/// a complete plan; a restarted robot may start an ordinary swap before its repair timer fires): the
+/// team is not settled yet, so S2 does not ask for a complete assignment.
+inline bool repair_pending(const NodeState& s) {
+  return s.role == kNoRole && s.deadline != kNever && (s.phase == Phase::idle || s.phase == Phase::backoff);
+}
+
+/// S2 on a quiet team: a valid assignment, complete for hardened teams with M = N and no repair pending.
+inline bool valid_assignment(const TeamConfig& cfg, const Assignment& holdings, bool any_repair_pending) {
+  const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots && !any_repair_pending;
+  return check_assignment(cfg, holdings, complete) == AssignmentError::ok;
+}
+
+// ---- the same on a World ---------------------------------------------------------------------------
+
+/// Quiet (S2): nothing in flight and no robot in an attempt.
+inline bool quiet(const World& w) {
+  if (w.nmsg != 0) return false;
+  for (RobotId r = 0; r < w.robots; ++r)
+    if (in_attempt(w.node[r])) return false;
+  return true;
+}
+inline bool repair_pending(const World& w) {
+  for (RobotId r = 0; r < w.robots; ++r)
+    if (repair_pending(w.node[r])) return true;
+  return false;
+}
+
+/// S1 on one state.
+inline bool exclusive_roles(const TeamConfig& cfg, const World& w) { return exclusive_roles(cfg, w.holdings()); }
 
 /// S2 on one state (vacuously true when the state is not quiet).
 template <class NodeT>
 bool valid_when_quiet(const Cluster<NodeT>& c, const World& w) {
-  if (!Cluster<NodeT>::quiet(w)) return true;
-  const TeamConfig& cfg = c.team();
-  const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots &&
-                        !Cluster<NodeT>::repair_pending(w);
-  return check_assignment(cfg, w.holdings(), complete) == AssignmentError::ok;
+  if (!quiet(w)) return true;
+  return valid_assignment(c.team(), w.holdings(), repair_pending(w));
 }
 
 /// A robot is busy when it is in any phase but idle (locked, released, initiating, backing off).
