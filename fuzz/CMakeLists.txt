@@ -45,10 +45,16 @@ if(ROLESWAP_BUILD_LIBFUZZER)
 endif()
 
 # ---- the chaos fuzzer -----------------------------------------------------------------------------
+# A scheduler over the explorer's step code (model/step.hpp) and properties, so it needs roleswap::model
+# (the libFuzzer script builds the harnesses above without it).
+if(NOT TARGET roleswap::model)
+  message(STATUS "roleswap: the chaos fuzzer (roleswap::fuzz, roleswap-fuzz) needs ROLESWAP_BUILD_MODEL=ON; skipped")
+  return()
+endif()
 find_package(nlohmann_json REQUIRED)
 add_library(roleswap_fuzz STATIC src/engine.cpp src/report.cpp)
 add_library(roleswap::fuzz ALIAS roleswap_fuzz)
-target_link_libraries(roleswap_fuzz PUBLIC roleswap::faults nlohmann_json::nlohmann_json)
+target_link_libraries(roleswap_fuzz PUBLIC roleswap::faults roleswap::model nlohmann_json::nlohmann_json)
 # The fuzzer runs the core with its fault points live (fault_points.hpp); every target that links
 # roleswap::fuzz compiles Node the same way. Nothing else defines this: normal builds compile them out.
 target_compile_definitions(roleswap_fuzz PUBLIC ROLESWAP_FAULT_POINTS)

@@ -2,24 +2,12 @@
 
 namespace roleswap::fuzz {
 
-const char* to_string(StepKind k) {
-  switch (k) {
-    case StepKind::deliver: return "deliver";
-    case StepKind::drop: return "drop";
-    case StepKind::duplicate: return "duplicate";
-    case StepKind::timer: return "timer";
-    case StepKind::initiate: return "initiate";
-    case StepKind::crash: return "crash";
-  }
-  return "?";
-}
-
 const char* to_string(Violation v) {
   switch (v) {
     case Violation::none: return "none";
-    case Violation::S1: return "S1";
-    case Violation::S2: return "S2";
-    case Violation::S3: return "S3";
+    case Violation::S1:
+    case Violation::S2:
+    case Violation::S3: return model::to_string(*to_property(v));  // the explorer's names
     case Violation::liveness: return "liveness";
   }
   return "?";

@@ -83,20 +83,22 @@ std::string steps_text(const TeamConfig& team, const std::vector<Step>& steps) {
   std::string s;
   for (std::size_t k = 0; k < steps.size(); ++k) {
     const Step& st = steps[k];
-    s += std::to_string(k + 1) + ". t=" + std::to_string(st.at) + "us " + to_string(st.kind) + " ";
+    s += std::to_string(k + 1) + ". t=" + std::to_string(st.at) + "us " + model::to_string(st.kind) + " ";
     switch (st.kind) {
-      case StepKind::deliver:
-      case StepKind::drop:
-      case StepKind::duplicate: s += message_text(st.msg, team.robots); break;
-      case StepKind::initiate: {
+      case ActionKind::deliver:
+      case ActionKind::drop:
+      case ActionKind::duplicate: s += message_text(st.msg, team.robots); break;
+      case ActionKind::initiate: {
         s += "robot " + std::to_string(st.robot) + " proposes [";
         for (std::uint8_t r = 0; r < team.robots; ++r)
           s += (r ? " " : "") + (st.proposal[r] == kNoRole ? std::string("-") : std::to_string(st.proposal[r]));
         s += "]";
         break;
       }
-      case StepKind::timer:
-      case StepKind::crash: s += "robot " + std::to_string(st.robot); break;
+      case ActionKind::timer:
+      case ActionKind::crash:
+      case ActionKind::partition: s += "robot " + std::to_string(st.robot); break;
+      case ActionKind::advance: break;
     }
     if (st.fault_hits != 0) {
       s += " [fault points:";
@@ -113,29 +115,32 @@ json replay_json(const TeamConfig& team, std::uint64_t seed, Violation property,
                  const FaultConfig& faults, std::size_t original_length) {
   json js = json::array();
   std::array<int, kMaxRobots> initiations{};
-  int drops = 0, dups = 0, crashes = 0;
+  int drops = 0, dups = 0, crashes = 0, partitions = 0;
   json proposals = json::array();
   std::uint32_t initiators = 0;
   for (const Step& s : steps) {
-    json j = {{"kind", to_string(s.kind)}, {"at_us", s.at}, {"now_us", s.now}};
+    json j = {{"kind", model::to_string(s.kind)}, {"at_us", s.at}, {"now_us", s.now}};
     if (s.fault_hits != 0) j["fault_hits"] = s.fault_hits;  // the fuzzer's own key: fault points that fired
     switch (s.kind) {
-      case StepKind::deliver:
-      case StepKind::drop:
-      case StepKind::duplicate: j["message"] = message_json(s.msg, team.robots); break;
-      case StepKind::initiate:
+      case ActionKind::deliver:
+      case ActionKind::drop:
+      case ActionKind::duplicate: j["message"] = message_json(s.msg, team.robots); break;
+      case ActionKind::initiate:
         j["robot"] = s.robot;
         j["proposal"] = assignment_json(s.proposal, team.robots);
         ++initiations[s.robot];
         initiators |= 1u << s.robot;
         if (std::find(proposals.begin(), proposals.end(), j["proposal"]) == proposals.end()) proposals.push_back(j["proposal"]);
         break;
-      case StepKind::timer:
-      case StepKind::crash: j["robot"] = s.robot; break;
+      case ActionKind::timer:
+      case ActionKind::crash:
+      case ActionKind::partition: j["robot"] = s.robot; break;
+      case ActionKind::advance: break;
     }
-    drops += s.kind == StepKind::drop;
-    dups += s.kind == StepKind::duplicate;
-    crashes += s.kind == StepKind::crash;
+    drops += s.kind == ActionKind::drop;
+    dups += s.kind == ActionKind::duplicate;
+    crashes += s.kind == ActionKind::crash;
+    partitions += s.kind == ActionKind::partition;
     js.push_back(j);
   }
   json pins = json::object();
@@ -155,7 +160,7 @@ json replay_json(const TeamConfig& team, std::uint64_t seed, Violation property,
                  {"drop", drops},
                  {"dup", dups},
                  {"crash", crashes},
-                 {"partitions", 0},
+                 {"partitions", partitions},
                  {"fifo", false},
                  {"timing", "async"},
                  {"channel_capacity", 40},
@@ -220,8 +225,11 @@ ReplayFile parse_replay(const json& j) {
     Step s;
     const std::string kind = sj.at("kind").get<std::string>();
     bool known = false;
-    for (StepKind k : {StepKind::deliver, StepKind::drop, StepKind::duplicate, StepKind::timer, StepKind::initiate, StepKind::crash})
-      if (kind == to_string(k)) s.kind = k, known = true;
+    for (ActionKind k : {ActionKind::deliver, ActionKind::drop, ActionKind::duplicate, ActionKind::timer, ActionKind::initiate,
+                         ActionKind::crash, ActionKind::partition})
+      if (kind == model::to_string(k)) s.kind = k, known = true;
+    if (kind == model::to_string(ActionKind::advance))
+      throw std::invalid_argument("replay: an 'advance' step (the explorer's bounded timing) has no meaning in concrete time");
     if (!known) throw std::invalid_argument("replay: unknown step kind '" + kind + "'");
     s.at = sj.value("at_us", TimeUs{0});
     s.now = sj.value("now_us", s.at);
@@ -229,11 +237,11 @@ ReplayFile parse_replay(const json& j) {
     if (sj.contains("message")) {
       s.msg = message_from(sj["message"], t.robots);
       s.msg.team = t.team_id;  // the explorer's format leaves the team out: it is the config's
-      s.robot = s.kind == StepKind::deliver ? s.msg.to : s.msg.to;
+      s.robot = s.kind == ActionKind::deliver ? s.msg.to : s.msg.to;
     } else {
       s.robot = ranged<RobotId>(sj, "robot", 0, t.robots - 1);
     }
-    if (s.kind == StepKind::initiate) s.proposal = assignment_from(sj.at("proposal"), t.robots);
+    if (s.kind == ActionKind::initiate) s.proposal = assignment_from(sj.at("proposal"), t.robots);
     f.steps.push_back(s);
   }
   return f;

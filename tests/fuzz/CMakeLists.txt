@@ -5,6 +5,9 @@ foreach(h IN LISTS ROLESWAP_FUZZ_HARNESSES)
 endforeach()
 # Inputs that once broke something (see each file's name and docs/fuzzing.md).
 add_test(NAME fuzz_regressions_node COMMAND roleswap-fuzz-corpus-node ${ROLESWAP_FUZZ_CORPUS}/../regressions)
+if(NOT TARGET roleswap::fuzz)
+  return()  # the chaos fuzzer needs roleswap::model (fuzz/CMakeLists.txt)
+endif()
 roleswap_add_test(fuzz_engine_tests SOURCES engine_test.cpp LIBS roleswap::fuzz)
 # The explorer's mutants (tests/model/mutants.hpp), once the model component is in the tree.
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/model/mutants.hpp)

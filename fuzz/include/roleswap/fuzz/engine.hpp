@@ -1,11 +1,15 @@
-// The chaos fuzzer's engine: runs a team of real nodes (or test mutants: any type with Node's
-// interface) in simulated time over the fault model, chooses WHICH step happens WHEN (deliveries at
-// the arrival times the fault model gives, timers at their deadlines on each robot's skewed clock,
-// initiations at random times, crashes and restarts on the fault schedule), records the run as the
-// explorer's steps (deliver / drop / duplicate / timer / initiate / crash) and checks the explorer's
-// safety properties after every step: S1 exclusive roles, S2 valid when quiet, S3 no stale message
-// acted upon; and, in liveness mode, that every lock is released and every robot holds a role within
-// a stated bound after the faults stop.
+// The chaos fuzzer's engine: a scheduler. It runs a team of real nodes (or test mutants: any type
+// with Node's interface) in simulated time over the fault model and chooses WHICH step happens WHEN
+// (deliveries at the arrival times the fault model gives, timers at their deadlines on each robot's
+// skewed clock, initiations at random times, crashes and restarts on the fault schedule). WHAT a step
+// does is the explorer's own step code (model/step.hpp ProtocolStep, the code model::Cluster runs),
+// and the properties are the explorer's (model/properties.hpp: S1 exclusive roles, S2 valid when
+// quiet; S3 no stale message acted upon, judged in the step), checked after every step; in liveness
+// mode also that every lock is released and every robot holds a role within a stated bound after the
+// faults stop. The run is recorded as the explorer's steps (model::ActionKind: deliver / drop /
+// duplicate / timer / initiate / crash); tests/fuzz/differential_test.cpp re-executes recorded runs
+// through model::Cluster and checks that they are paths of the explorer with the same states and
+// verdicts.
 //
 // A recorded run re-executes with replay(): the steps in order, in the explorer's untimed (async)
 // semantics — a step that is not enabled is skipped — which is what delta debugging (shrink()) needs.
@@ -14,27 +18,43 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <utility>
 #include <string>
 #include <vector>
 
 #include "roleswap/fuzz/fault_model.hpp"
 #include "roleswap/fuzz/fault_points.hpp"
+#include "roleswap/model/properties.hpp"
+#include "roleswap/model/step.hpp"
 #include "roleswap/roleswap.hpp"
 #include "roleswap/wire.hpp"
 
 namespace roleswap::fuzz {
 
-/// The explorer's step kinds (roleswap::model::ActionKind; same names in the replay format).
-enum class StepKind : std::uint8_t { deliver, drop, duplicate, timer, initiate, crash };
-const char* to_string(StepKind k);
+/// A recorded step is one of the explorer's actions (deliver / drop / duplicate / timer / initiate /
+/// crash; partition and advance are the explorer's only: the fuzzer's partitions drop messages one by
+/// one, and its time is concrete).
+using model::ActionKind;
+using model::StepEffects;
 
-/// The explorer's properties (roleswap::model::Property names) plus the fuzzer's liveness check.
+/// What a run broke: one of the explorer's safety properties (model::Property S1, S2, S3), or the
+/// fuzzer's own liveness check.
 enum class Violation : std::uint8_t { none, S1, S2, S3, liveness };
 const char* to_string(Violation v);
+/// The explorer's property a violation is (S1, S2, S3); liveness and none have none.
+inline std::optional<model::Property> to_property(Violation v) {
+  switch (v) {
+    case Violation::S1: return model::Property::S1;
+    case Violation::S2: return model::Property::S2;
+    case Violation::S3: return model::Property::S3;
+    default: return std::nullopt;
+  }
+}
 
 struct Step {
-  StepKind kind = StepKind::deliver;
+  ActionKind kind = ActionKind::deliver;
   RobotId robot = kNoRobot;  ///< the robot whose code runs (deliver: the receiver)
   TimeUs at = 0;             ///< true (simulated) time
   TimeUs now = 0;            ///< the robot's local clock reading handed to the node
@@ -83,6 +103,19 @@ struct RunOptions {
   /// Bit per Violation value: the properties checked (the explorer checks each on its own; a mutant
   /// test may want S1 where a disabled repair would trip S2 first).
   std::uint8_t check = 0xFF;
+  /// Called after every event the engine executes (tests: tests/fuzz/differential_test.cpp compares
+  /// each with model::Cluster). Empty: no call.
+  std::function<void(const struct Checkpoint&)> observer{};
+};
+
+/// The team after one event, as the engine judged it.
+struct Checkpoint {
+  std::size_t trace_length = 0;            ///< recorded steps so far (with RunOptions::record)
+  const NodeState* node = nullptr;         ///< the robots' states, indexed by robot
+  std::uint64_t in_flight = 0;             ///< messages the fault model still has to deliver
+  bool exclusive = true;                   ///< S1 holds
+  bool valid_when_quiet = true;            ///< S2 holds (true when not quiet)
+  bool stale_acted = false;                ///< S3: this event acted on a stale message
 };
 
 /// The time within which, once faults stop, every lock must be released and every robot hold a role
@@ -125,34 +158,6 @@ inline std::uint64_t node_seed(std::uint64_t seed, RobotId r, unsigned incarnati
   return derive_seed(seed, 0x7000 + (std::uint64_t{incarnation} << 8) + r);
 }
 
-/// Shared checks: S1 on holdings, S2 when quiet, S3 staleness (the explorer's definitions).
-inline bool exclusive(const TeamConfig& cfg, const Assignment& holdings) {
-  return check_assignment(cfg, holdings, false) == AssignmentError::ok;
-}
-
-// S3 as the explorer judges it (model/cluster.hpp judge_staleness).
-inline bool stale_acted(const TeamConfig& cfg, const NodeState& before, const Message& m, const NodeState& after,
-                        const Output& out) {
-  const bool hardened = cfg.variant == Variant::hardened;
-  bool stale = false;
-  if (m.type == MsgType::lock) {
-    const bool has_accepted = before.attempt.valid() && (hardened || before.attempt.initiator != before.self);
-    stale = has_accepted && !(before.attempt < m.attempt) && !(before.attempt == m.attempt);
-    if (before.attempt == m.attempt) stale = true;
-  } else {
-    stale = !(m.attempt == before.attempt);
-  }
-  if (!stale) return false;
-  NodeState expect = before;
-  expect.seq = after.seq;
-  bool acted = !(expect == after);
-  for (const Event& e : out.events)
-    if (e.kind != EventKind::message_rejected) acted = true;
-  for (const Message& r : out.messages)
-    if (r.to != m.from || !(r.attempt == m.attempt)) acted = true;
-  return acted;
-}
-
 inline Assignment random_proposal(const TeamConfig& cfg, SplitMix64& rng) {
   std::array<RobotId, kMaxRobots> order{};
   for (RobotId r = 0; r < cfg.robots; ++r) order[r] = r;
@@ -192,6 +197,8 @@ struct RecordedPoints final : FaultPointDecider {
 template <class NodeT = Node>
 class Engine {
  public:
+  using Steps = model::ProtocolStep<NodeT>;  ///< what a step does (the explorer's step code)
+
   explicit Engine(RunOptions opt) : opt_(std::move(opt)), net_(opt_.faults, opt_.faults.seed) { finish_options(); }
 
   /// Prepares another run, keeping the allocations of the last one (the CLI runs thousands).
@@ -207,8 +214,9 @@ class Engine {
     n_ = cfg.robots;
     SplitMix64 rng(derive_seed(opt_.seed, 0xE1));
     for (RobotId r = 0; r < n_; ++r) {
-      nodes_.emplace_back(cfg, r, detail::node_seed(opt_.seed, r, 0));
-      durable_[r] = nodes_[r].durable();
+      const NodeT fresh(cfg, r, detail::node_seed(opt_.seed, r, 0));
+      node_[r] = fresh.state();
+      durable_[r] = fresh.durable();
       const TimeUs first = exponential_us(rng, static_cast<double>(opt_.initiate_mean_us));
       if ((opt_.initiators >> r) & 1u) push(first, Ev::initiate, r, 0);
       view_in(r);
@@ -223,7 +231,7 @@ class Engine {
       if (e.kind == FaultEvent::Kind::restart) push(e.at, Ev::restart, e.robot, 0);
     }
     TimeUs now = 0;
-    Output out;
+    StepEffects& eff = eff_;
     const bool count_roleless = cfg.roles == cfg.robots;  // role-less time means something only then
     while (!heap_.empty() && res_.ok()) {
       if (heap_.front().at > end) break;
@@ -233,24 +241,25 @@ class Engine {
       if (count_roleless) res_.swaps.roleless_robot_seconds += static_cast<double>(roleless_) * static_cast<double>(at - now) * 1e-6;
       now = at;
       const RobotId r = ev.robot;
-      out.clear();
+      eff.clear();
       decider_.begin();
+      // Which step happens now is decided above (the heap); what it does is ProtocolStep's.
       switch (ev.kind) {
         case Ev::deliver: {
           --in_flight_;
           if (down_[r]) {  // the fault model drops these at send time; belt and braces
-            record({StepKind::drop, r, now, 0, ev.msg, {}});
+            record({ActionKind::drop, r, now, 0, ev.msg, {}});
             break;
           }
           const TimeUs t = local(r, now);
           const Message m = ev.msg;
-          const NodeState before = state(r);
-          nodes_[r].receive(m, t, out);
+          const Phase before = node_[r].phase;
+          Steps::deliver(cfg, node_.data(), durable_.data(), m, t, eff);
           ++res_.steps;
-          res_.coverage[static_cast<std::size_t>(before.phase) & 7] |= static_cast<std::uint16_t>(1u << ((static_cast<unsigned>(m.type) - 1) & 15));
-          record({StepKind::deliver, r, now, t, m, {}});
-          if (detail::stale_acted(cfg, before, m, state(r), out)) fail(Violation::S3, "robot " + std::to_string(r) + " acted on a stale " + to_string(m.type));
-          absorb(r, out, now);
+          res_.coverage[static_cast<std::size_t>(before) & 7] |= static_cast<std::uint16_t>(1u << ((static_cast<unsigned>(m.type) - 1) & 15));
+          record({ActionKind::deliver, r, now, t, m, {}});
+          if (eff.stale_acted) fail(Violation::S3, "robot " + std::to_string(r) + " acted on a stale " + to_string(m.type));
+          absorb(r, eff.out, now);
           break;
         }
         case Ev::early_timer: {
@@ -258,43 +267,42 @@ class Engine {
           // the site misbehaves.
           if (down_[r] || ev.gen != timer_gen_[r]) break;
           const TimeUs t = local(r, now);
-          if (t >= state(r).deadline) break;
-          nodes_[r].tick(t, out);
+          if (t >= node_[r].deadline) break;
+          Steps::timer(cfg, node_.data(), durable_.data(), r, t, eff);
           if (decider_.bits == 0) break;
           ++res_.steps;
-          record({StepKind::timer, r, now, t, {}, {}});
-          absorb(r, out, now);
+          record({ActionKind::timer, r, now, t, {}, {}});
+          absorb(r, eff.out, now);
           break;
         }
         case Ev::timer: {
           if (down_[r] || ev.gen != timer_gen_[r]) break;
-          const TimeUs t = std::max(local(r, now), state(r).deadline);
-          nodes_[r].tick(t, out);
+          const TimeUs t = std::max(local(r, now), node_[r].deadline);
+          Steps::timer(cfg, node_.data(), durable_.data(), r, t, eff);
           ++res_.steps;
-          record({StepKind::timer, r, now, t, {}, {}});
-          absorb(r, out, now);
+          record({ActionKind::timer, r, now, t, {}, {}});
+          absorb(r, eff.out, now);
           break;
         }
         case Ev::initiate: {
           if (now >= stop_faults) break;  // liveness: no new swaps once the faults stop
           push(now + 1 + exponential_us(rng, static_cast<double>(opt_.initiate_mean_us)), Ev::initiate, r, 0);
-          if (down_[r] || state(r).phase != Phase::idle) break;
+          if (down_[r] || node_[r].phase != Phase::idle) break;
           const Assignment p = detail::random_proposal(cfg, rng);
           const TimeUs t = local(r, now);
-          if (nodes_[r].initiate(p, t, out) != Reject::none) break;
-          record({StepKind::initiate, r, now, t, {}, p});
-          absorb(r, out, now);
+          if (Steps::initiate(cfg, node_.data(), durable_.data(), r, p, t, eff) != Reject::none) break;
+          record({ActionKind::initiate, r, now, t, {}, p});
+          absorb(r, eff.out, now);
           break;
         }
         case Ev::crash: {
           const TimeUs t = local(r, now);
           ++incarnations_[r];
-          nodes_[r] = NodeT::restarted(cfg, r, durable_[r], detail::node_seed(opt_.seed, r, incarnations_[r]), t);
-          durable_[r] = nodes_[r].durable();
+          Steps::crash(cfg, node_.data(), durable_.data(), r, detail::node_seed(opt_.seed, r, incarnations_[r]), t, eff);
           down_[r] = true;
           ++timer_gen_[r];
           scheduled_deadline_[r] = kNever;
-          record({StepKind::crash, r, now, t, {}, {}});
+          record({ActionKind::crash, r, now, t, {}, {}});
           break;
         }
         case Ev::restart:
@@ -303,11 +311,11 @@ class Engine {
           break;
       }
       release(slot);
-      if (!res_.ok()) break;
       // Only robot r's code ran: update its part of the team view, then check the team in O(1).
       view_out(r);
       view_in(r);
-      check_safety();
+      if (res_.ok()) check_safety();
+      if (opt_.observer) observe(eff);
     }
     const TimeUs last = std::max(now, end);
     if (count_roleless) res_.swaps.roleless_robot_seconds += static_cast<double>(roleless_) * static_cast<double>(last - now) * 1e-6;
@@ -316,21 +324,23 @@ class Engine {
     res_.messages = messages_;
     return std::move(res_);
   }
-  /// Re-executes steps in the explorer's async semantics (a step not enabled is skipped), checking
-  /// S1, S2 and S3 after each. Stops at the first violation.
+  /// Re-executes steps in the explorer's async semantics (a step not enabled is skipped), running
+  /// each through the shared step code and checking S1, S2 and S3 after each. Stops at the first
+  /// violation.
   static ReplayResult replay(const TeamConfig& cfg, std::uint64_t seed, const std::vector<Step>& steps,
                              std::uint8_t check = 0xFF) {
     auto on = [check](Violation v) { return ((check >> static_cast<unsigned>(v)) & 1u) != 0; };
     RecordedPoints points;
     FaultPointScope scope(&points);
     ReplayResult rr;
-    std::vector<NodeT> nodes;
+    std::array<NodeState, kMaxRobots> node{};
     std::array<Durable, kMaxRobots> durable{};
     std::array<unsigned, kMaxRobots> incarnation{};
     std::array<TimeUs, kMaxRobots> last{};
     for (RobotId r = 0; r < cfg.robots; ++r) {
-      nodes.emplace_back(cfg, r, detail::node_seed(seed, r, 0));
-      durable[r] = nodes[r].durable();
+      const NodeT fresh(cfg, r, detail::node_seed(seed, r, 0));
+      node[r] = fresh.state();
+      durable[r] = fresh.durable();
       last[r] = INT64_MIN;
     }
     std::vector<Message> net;
@@ -347,68 +357,64 @@ class Engine {
         }
       return -1L;
     };
-    auto absorb = [&](RobotId r, const Output& out) {
-      if (out.persist) durable[r] = nodes[r].durable();
-      for (const Message& m : out.messages) net.push_back(m);
-    };
+    StepEffects eff;
     for (const Step& s0 : steps) {
       Step s = s0;
       if (s.robot >= cfg.robots) continue;
       const RobotId r = s.robot;
       s.now = std::max(s.now, last[r]);
-      Output out;
-      bool stale = false;
+      eff.clear();
       points.begin(s.fault_hits);
       switch (s.kind) {
-        case StepKind::deliver: {
+        case ActionKind::deliver: {
           const long i = find(s.msg);
           if (i < 0 || s.msg.to != r) continue;
           net.erase(net.begin() + i);
-          const NodeState before = nodes[r].state();
-          nodes[r].receive(s.msg, s.now, out);
-          stale = detail::stale_acted(cfg, before, s.msg, nodes[r].state(), out);
+          Steps::deliver(cfg, node.data(), durable.data(), s.msg, s.now, eff);
           break;
         }
-        case StepKind::drop: {
+        case ActionKind::drop: {
           const long i = find(s.msg);
           if (i < 0) continue;
           net.erase(net.begin() + i);
           break;
         }
-        case StepKind::duplicate:
+        case ActionKind::duplicate:
           if (find(s.msg) < 0) continue;
           net.push_back(s.msg);
           break;
-        case StepKind::timer:
-          if (nodes[r].state().deadline == kNever) continue;
-          s.now = std::max(s.now, nodes[r].state().deadline);
-          nodes[r].tick(s.now, out);
+        case ActionKind::timer:
+          if (node[r].deadline == kNever) continue;
+          s.now = std::max(s.now, node[r].deadline);
+          Steps::timer(cfg, node.data(), durable.data(), r, s.now, eff);
           break;
-        case StepKind::initiate:
-          if (nodes[r].initiate(s.proposal, s.now, out) != Reject::none) continue;
+        case ActionKind::initiate:
+          if (Steps::initiate(cfg, node.data(), durable.data(), r, s.proposal, s.now, eff) != Reject::none) continue;
           break;
-        case StepKind::crash:
+        case ActionKind::crash:
           ++incarnation[r];
-          nodes[r] = NodeT::restarted(cfg, r, durable[r], detail::node_seed(seed, r, incarnation[r]), s.now);
-          durable[r] = nodes[r].durable();
+          Steps::crash(cfg, node.data(), durable.data(), r, detail::node_seed(seed, r, incarnation[r]), s.now, eff);
           break;
+        case ActionKind::partition:  // the explorer's isolation: every message to or from r is lost
+          std::erase_if(net, [r](const Message& m) { return m.from == r || m.to == r; });
+          break;
+        case ActionKind::advance: continue;  // bounded time has no meaning here
       }
       last[r] = s.now;
-      absorb(r, out);
+      net.insert(net.end(), eff.out.messages.begin(), eff.out.messages.end());
       rr.executed.push_back(s);
       Assignment h;
       bool quiet = net.empty();
-      bool repair_pending = false;
+      bool pending = false;
       for (RobotId k = 0; k < cfg.robots; ++k) {
-        const NodeState& st = nodes[k].state();
-        h[k] = st.role;
-        if (st.phase != Phase::idle && st.phase != Phase::backoff) quiet = false;
-        if (roleless_will_retry(st)) repair_pending = true;
+        h[k] = node[k].role;
+        quiet = quiet && !model::in_attempt(node[k]);
+        pending = pending || model::repair_pending(node[k]);
       }
       Violation v = Violation::none;
-      if (stale && on(Violation::S3)) v = Violation::S3;
-      else if (!detail::exclusive(cfg, h) && on(Violation::S1)) v = Violation::S1;
-      else if (quiet && !valid_quiet(cfg, h, repair_pending) && on(Violation::S2)) v = Violation::S2;
+      if (eff.stale_acted && on(Violation::S3)) v = Violation::S3;
+      else if (!model::exclusive_roles(cfg, h) && on(Violation::S1)) v = Violation::S1;
+      else if (quiet && !model::valid_assignment(cfg, h, pending) && on(Violation::S2)) v = Violation::S2;
       if (v != Violation::none) {
         rr.violation = v;
         rr.violation_step = rr.executed.size() - 1;
@@ -417,18 +423,6 @@ class Engine {
       }
     }
     return rr;
-  }
-
-  /// The explorer's "repair pending" (idle, role-less, timer armed), and also a role-less robot in
-  /// back-off: its retry carries a complete plan, so the team is not yet settled (a restarted robot
-  /// may initiate an ordinary swap before its repair timer fires).
-  static bool roleless_will_retry(const NodeState& s) {
-    return s.role == kNoRole && s.deadline != kNever && (s.phase == Phase::idle || s.phase == Phase::backoff);
-  }
-
-  static bool valid_quiet(const TeamConfig& cfg, const Assignment& h, bool repair_pending) {
-    const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots && !repair_pending;
-    return check_assignment(cfg, h, complete) == AssignmentError::ok;
   }
 
   static std::string describe_holdings(const TeamConfig& cfg, const Assignment& h) {
@@ -467,7 +461,7 @@ class Engine {
   }
 
   void clear() {
-    nodes_.clear();
+    node_ = {};
     durable_ = {};
     incarnations_ = {};
     down_ = {};
@@ -537,7 +531,7 @@ class Engine {
     return slot;
   }
 
-  const NodeState& state(RobotId r) const { return nodes_[r].state(); }
+  const NodeState& state(RobotId r) const { return node_[r]; }
   TimeUs local(RobotId r, TimeUs t) {
     TimeUs l = net_.local_time(r, t);
     if (l < last_local_[r]) l = last_local_[r];
@@ -546,7 +540,7 @@ class Engine {
   }
   void record(Step s) {
     if (!opt_.record) return;
-    if (s.kind == StepKind::deliver || s.kind == StepKind::timer || s.kind == StepKind::initiate) s.fault_hits = decider_.bits;
+    if (s.kind == ActionKind::deliver || s.kind == ActionKind::timer || s.kind == ActionKind::initiate) s.fault_hits = decider_.bits;
     res_.trace.push_back(s);
   }
   bool checking(Violation v) const { return (opt_.check >> static_cast<unsigned>(v)) & 1u; }
@@ -631,8 +625,9 @@ class Engine {
     return static_cast<TimeUs>(priority_[to]) * opt_.schedule.pct_slot_us;
   }
 
+  // After a step (ProtocolStep ran the code and persisted): count the swap events, hand the output
+  // to the fault model, and (re)schedule the robot's timer.
   void absorb(RobotId r, const Output& out, TimeUs now) {
-    if (out.persist) durable_[r] = nodes_[r].durable();
     for (const Event& e : out.events) {
       switch (e.kind) {
         case EventKind::swap_started: ++res_.swaps.attempted; break;
@@ -646,12 +641,12 @@ class Engine {
       ++messages_;
       const SendVerdict v = net_.send(r, m.to, now, kWireSize);
       if (!v.delivered()) {
-        record({StepKind::drop, m.to, now, 0, m, {}});
+        record({ActionKind::drop, m.to, now, 0, m, {}});
         continue;
       }
       const TimeUs extra = priority_delay(m.to, now);
       for (std::uint8_t k = 0; k < v.copies; ++k) {
-        if (k > 0) record({StepKind::duplicate, m.to, now, 0, m, {}});
+        if (k > 0) record({ActionKind::duplicate, m.to, now, 0, m, {}});
         push(v.arrival[k] + extra, Ev::deliver, m.to, 0).msg = m;
         ++in_flight_;
       }
@@ -663,7 +658,7 @@ class Engine {
   struct View {
     RoleId role = kNoRole;
     bool busy = false;   ///< in an attempt (not idle, not in back-off)
-    bool retry = false;  ///< roleless_will_retry
+    bool retry = false;  ///< model::repair_pending
   };
   bool breaks_pin_or_range(RobotId r, RoleId role) const {
     if (role == kNoRole) return false;
@@ -686,8 +681,8 @@ class Engine {
     const NodeState& s = state(r);
     View& v = view_[r];
     v.role = s.role;
-    v.busy = s.phase != Phase::idle && s.phase != Phase::backoff;
-    v.retry = roleless_will_retry(s);
+    v.busy = model::in_attempt(s);
+    v.retry = model::repair_pending(s);
     if (v.role != kNoRole) {
       if (holders_[v.role]++ == 1) ++doubled_;
       if (holders_[v.role] == 1) ++held_;
@@ -704,13 +699,31 @@ class Engine {
     return h;
   }
 
+  // S1 and S2 are model/properties.hpp's definitions; the counters only say when they need asking
+  // (exactly: no role held twice or out of place means exclusive; all roles held as well means a
+  // complete valid assignment).
+  bool exclusive_now() const {
+    return (doubled_ == 0 && bad_ == 0) || model::exclusive_roles(opt_.team, holdings());
+  }
+  bool valid_when_quiet_now() const {
+    if (in_flight_ != 0 || busy_ != 0) return true;  // not quiet
+    if (doubled_ == 0 && bad_ == 0 && held_ == opt_.team.roles) return true;
+    return model::valid_assignment(opt_.team, holdings(), retry_ > 0);
+  }
   void check_safety() {
     const TeamConfig& cfg = opt_.team;
-    if (doubled_ > 0 || bad_ > 0) return fail(Violation::S1, describe_holdings(cfg, holdings()));
-    const bool quiet = in_flight_ == 0 && busy_ == 0;
-    if (!quiet) return;
-    const bool complete = cfg.variant == Variant::hardened && cfg.roles == cfg.robots && retry_ == 0;
-    if (complete && held_ < cfg.roles && checking(Violation::S2)) return fail(Violation::S2, describe_holdings(cfg, holdings()));
+    if (!exclusive_now()) return fail(Violation::S1, describe_holdings(cfg, holdings()));
+    if (!valid_when_quiet_now()) return fail(Violation::S2, describe_holdings(cfg, holdings()));
+  }
+  void observe(const StepEffects& eff) {
+    Checkpoint c;
+    c.trace_length = res_.trace.size();
+    c.node = node_.data();
+    c.in_flight = in_flight_;
+    c.exclusive = exclusive_now();
+    c.valid_when_quiet = valid_when_quiet_now();
+    c.stale_acted = eff.stale_acted;
+    opt_.observer(c);
   }
 
   void check_liveness() {
@@ -729,7 +742,8 @@ class Engine {
   RunOptions opt_;
   FaultyNetwork net_;
   std::uint8_t n_ = 0;
-  std::vector<NodeT> nodes_;
+  std::array<NodeState, kMaxRobots> node_{};
+  StepEffects eff_{};
   std::array<Durable, kMaxRobots> durable_{};
   std::array<unsigned, kMaxRobots> incarnations_{};
   std::array<bool, kMaxRobots> down_{};
