@@ -13,3 +13,10 @@ roleswap_add_test(fuzz_engine_tests SOURCES engine_test.cpp LIBS roleswap::fuzz)
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/model/mutants.hpp)
   target_include_directories(fuzz_engine_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/model)
 endif()
+# The explorer's counterexamples replay in roleswap-fuzz (the same step code both ways).
+if(TARGET roleswap-check)
+  add_test(NAME fuzz_explorer_replays
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/explorer_replay_test.sh $<TARGET_FILE:roleswap-check>
+            $<TARGET_FILE:roleswap-fuzz> ${CMAKE_CURRENT_BINARY_DIR}/explorer-replays)
+  set_tests_properties(fuzz_explorer_replays PROPERTIES LABELS fuzz TIMEOUT 120)
+endif()
