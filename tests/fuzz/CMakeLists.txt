@@ -9,9 +9,12 @@ if(NOT TARGET roleswap::fuzz)
   return()  # the chaos fuzzer needs roleswap::model (fuzz/CMakeLists.txt)
 endif()
 roleswap_add_test(fuzz_engine_tests SOURCES engine_test.cpp LIBS roleswap::fuzz)
+# Every recorded fuzz run is a path of the explorer with the same states and verdicts.
+roleswap_add_test(fuzz_differential_tests SOURCES differential_test.cpp LIBS roleswap::fuzz)
 # The explorer's mutants (tests/model/mutants.hpp), once the model component is in the tree.
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/model/mutants.hpp)
   target_include_directories(fuzz_engine_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/model)
+  target_include_directories(fuzz_differential_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/model)
 endif()
 # The explorer's counterexamples replay in roleswap-fuzz (the same step code both ways).
 if(TARGET roleswap-check)

@@ -58,6 +58,10 @@ struct Bounds {
   bool fifo = false;                  ///< per-link FIFO delivery
   TimingModel timing = TimingModel::async;
   std::uint8_t channel_capacity = 4;  ///< messages in flight per directed link; a step that would exceed it waits
+  /// An identical message already in flight absorbs a re-send (the explorer's bound). Off: the re-send
+  /// is a second copy (the real network's behaviour). Off is for re-executing concrete runs with
+  /// Cluster::step (tests/fuzz/differential_test.cpp); the explorer's encoding assumes it on.
+  bool absorb_resends = true;
   // bounded timing only:
   TimeUs quantum_us = 50'000;         ///< one tick of discrete time
   std::uint8_t max_delay = 1;         ///< quanta a message may spend in flight
@@ -754,6 +758,10 @@ class Cluster {
         for (std::size_t i = 0; i < w.nmsg; ++i)
           if (w.net[i].age == 0 && w.net[i].msg == m) {
             merged = true;
+            if (!spec_.bounds.absorb_resends) {
+              if (link_load(w, m.from, m.to) >= spec_.bounds.channel_capacity) return false;
+              w.net[i].count = static_cast<std::uint8_t>(w.net[i].count + 1);
+            }
             break;
           }
       }
