@@ -39,6 +39,46 @@ int replay_main(const std::string& path) {
   return 1;
 }
 
+/// "0,2" -> a bit per robot; throws on anything but robot ids below `robots`.
+std::uint16_t parse_robot_set(const std::vector<std::string>& items, int robots) {
+  std::uint16_t mask = 0;
+  for (const std::string& it : items) {
+    std::size_t used = 0;
+    int r = -1;
+    try {
+      r = std::stoi(it, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != it.size() || r < 0 || r >= robots)
+      throw CLI::ValidationError("--initiators", "must list robot ids 0.." + std::to_string(robots - 1) + ", e.g. 0,2");
+    mask = static_cast<std::uint16_t>(mask | (1u << r));
+  }
+  return mask;
+}
+std::uint8_t parse_shapes(const std::vector<std::string>& items) {
+  std::uint8_t mask = 0;
+  for (const std::string& it : items) {
+    bool found = false;
+    for (std::uint8_t k = 0; k < kPartitionShapeCount; ++k)
+      if (it == to_string(static_cast<PartitionShape>(k))) mask = static_cast<std::uint8_t>(mask | (1u << k)), found = true;
+    if (!found)
+      throw CLI::ValidationError("--partition-shapes",
+                                 "must list isolate-one, majority-minority, majorities-ring, bridge, one-way");
+  }
+  return mask;
+}
+std::uint8_t parse_check(const std::vector<std::string>& items) {
+  std::uint8_t mask = 0;
+  for (const std::string& it : items) {
+    bool found = false;
+    for (Violation v : {Violation::S1, Violation::S2, Violation::S3, Violation::liveness})
+      if (it == to_string(v)) mask = static_cast<std::uint8_t>(mask | (1u << static_cast<unsigned>(v))), found = true;
+    if (!found) throw CLI::ValidationError("--check", "must list S1, S2, S3, liveness");
+  }
+  return mask;
+}
+
 Variant parse_variant(const std::string& s) {
   for (Variant v : {Variant::hardened, Variant::paper_resend, Variant::paper_rollback})
     if (s == to_string(v)) return v;
@@ -57,6 +97,11 @@ int main(int argc, char** argv) {
   std::uint32_t pct = 0;
   double fault_points = 0;
   double pct_slot_ms = 20;
+  // The targeted settings (tests/fuzz/engine_test.cpp's mutant tests reproduce with these).
+  std::vector<std::string> initiator_items, shape_items, check_items;
+  double initiate_ms = 400, jitter_ms = -1, partition_ms = -1, downtime_ms = -1, dup_lag_ms = -1;
+  int resends = -1, retries = -1;
+  bool no_repair = false;
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback");
   auto* robots_opt = app.add_option("--robots", robots, "team size, 2..16")->check(CLI::Range(2, 16));
   auto* runs_opt = app.add_option("--runs", runs, "number of seeded runs");
@@ -83,6 +128,23 @@ int main(int argc, char** argv) {
                  "share of the core's fault points (early timer, swallowed ack) switched on per run, 0..1")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--pct-slot-ms", pct_slot_ms, "PCT: extra delay per priority rank, ms")->check(CLI::Range(0.0, 10000.0));
+  app.add_option("--initiators", initiator_items, "robots that initiate swaps, e.g. 0,2 (default all)")->delimiter(',');
+  app.add_option("--initiate-ms", initiate_ms, "mean time between one robot's initiations, ms (default 400)")
+      ->check(CLI::Range(0.001, 600000.0));
+  app.add_option("--resends", resends, "protocol timing: max_resends of SWAP/outcome (default: the core's 3)")->check(CLI::Range(0, 20));
+  app.add_option("--retries", retries, "protocol timing: lock_retries after an aborted lock phase (default: the core's 2)")
+      ->check(CLI::Range(0, 20));
+  app.add_flag("--no-repair", no_repair, "hardened: switch off automatic repair of a missing role");
+  app.add_option("--jitter-ms", jitter_ms, "with --reorder: delay jitter, ms (default 2, or HI-LO of --delay-ms)")
+      ->check(CLI::Range(0.0, 60000.0));
+  app.add_option("--partition-ms", partition_ms, "mean partition duration, ms (default 500)")->check(CLI::Range(1.0, 600000.0));
+  app.add_option("--partition-shapes", shape_items, "partition shapes, e.g. one-way,bridge (default all)")
+      ->delimiter(',');
+  app.add_option("--crash-downtime-ms", downtime_ms, "mean downtime of a crashed robot, ms (default 200)")
+      ->check(CLI::Range(1.0, 600000.0));
+  app.add_option("--dup-lag-ms", dup_lag_ms, "a duplicate arrives up to this long after the copy before, ms (default 200)")
+      ->check(CLI::Range(0.0, 60000.0));
+  app.add_option("--check", check_items, "properties checked, e.g. S1,S3 (default S1,S2,S3,liveness)")->delimiter(',');
   try {
     app.parse(argc, argv);
     if (replay_file.empty() && runs == 0 && seconds == 0) throw CLI::ValidationError("one of --runs or --seconds is required");
@@ -94,6 +156,8 @@ int main(int argc, char** argv) {
 
   FaultConfig base;
   TeamConfig team;
+  std::uint16_t initiators = 0xFFFF;
+  std::uint8_t check = 0xFF;
   try {
     team.variant = parse_variant(variant);
     base.loss = loss;
@@ -109,6 +173,19 @@ int main(int argc, char** argv) {
     } else if (reorder) {
       base.jitter_us = 2000;
     }
+    if (reorder && jitter_ms >= 0) base.jitter_us = static_cast<TimeUs>(jitter_ms * 1000);
+    if (partition_ms > 0) base.partition_mean_us = static_cast<TimeUs>(partition_ms * 1000);
+    if (!shape_items.empty()) base.partition_shapes = parse_shapes(shape_items);
+    if (downtime_ms > 0) base.crash_mean_downtime_us = static_cast<TimeUs>(downtime_ms * 1000);
+    if (dup_lag_ms >= 0) base.dup_max_lag_us = static_cast<TimeUs>(dup_lag_ms * 1000);
+    if (resends >= 0) team.timing.max_resends = static_cast<std::uint8_t>(resends);
+    if (retries >= 0) team.timing.lock_retries = static_cast<std::uint8_t>(retries);
+    if (no_repair) team.timing.auto_repair = false;
+    if (!initiator_items.empty()) {
+      if (swarm && !robots_opt->count()) throw CLI::ValidationError("--initiators", "with --swarm needs --robots");
+      initiators = parse_robot_set(initiator_items, robots);
+    }
+    if (!check_items.empty()) check = parse_check(check_items);
     base.crash_per_s = crash;
     base.partition_per_s = partition;
     base.max_drift_ppm = skew;
@@ -141,6 +218,9 @@ int main(int argc, char** argv) {
     opt.team.initial = TeamConfig::identity_assignment(faults.robots);
     opt.seed = s;
     opt.duration_us = static_cast<TimeUs>(run_seconds * 1e6);
+    opt.initiate_mean_us = static_cast<TimeUs>(initiate_ms * 1000);
+    opt.initiators = initiators;
+    opt.check = check;
     if (liveness) faults.faults_until_us = opt.duration_us;
     opt.faults = faults;
     opt.liveness = liveness;
@@ -176,7 +256,7 @@ int main(int argc, char** argv) {
     r = engine->run();
     // A violation: shrink (safety properties replay in async semantics), write the replay, report.
     std::vector<Step> shown = r.trace;
-    if (!no_shrink && r.violation != Violation::liveness) shown = shrink(opt.team, s, r.trace, r.violation);
+    if (!no_shrink && r.violation != Violation::liveness) shown = shrink(opt.team, s, r.trace, r.violation, 20000, check);
     const std::string path = replay_dir + "/roleswap-fuzz-" + std::to_string(s) + "-" + to_string(r.violation) + ".replay.json";
     std::ofstream(path) << replay_json(opt.team, s, r.violation, shown, faults, r.trace.size()).dump(1) << "\n";
     std::fprintf(stderr, "violation of %s, seed %llu: %s\nconfiguration:\n%s%zu steps (of %zu recorded):\n%sreplay: %s\n",
@@ -212,6 +292,17 @@ int main(int argc, char** argv) {
                  {"liveness", liveness},
                  {"pct_depth", pct}};
   if (liveness) report["liveness_bound_us"] = bound;
+  json who = json::array(), checked = json::array();
+  for (int r = 0; r < 16; ++r)
+    if ((initiators >> r) & 1u && (initiators != 0xFFFF || r < robots)) who.push_back(r);
+  for (Violation v : {Violation::S1, Violation::S2, Violation::S3, Violation::liveness})
+    if ((check >> static_cast<unsigned>(v)) & 1u) checked.push_back(to_string(v));
+  report["initiators"] = who;
+  report["initiate_mean_ms"] = initiate_ms;
+  report["check"] = checked;
+  report["protocol_timing"] = {{"max_resends", team.timing.max_resends},
+                               {"lock_retries", team.timing.lock_retries},
+                               {"auto_repair", team.timing.auto_repair}};
   if (fault_points > 0) {
     json sites = json::object();
     for (std::uint8_t k = 0; k < kFaultSiteCount; ++k) sites[to_string(static_cast<FaultSite>(k))] = point_hits[k];

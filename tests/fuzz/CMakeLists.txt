@@ -9,6 +9,9 @@ if(NOT TARGET roleswap::fuzz)
   return()  # the chaos fuzzer needs roleswap::model (fuzz/CMakeLists.txt)
 endif()
 roleswap_add_test(fuzz_engine_tests SOURCES engine_test.cpp LIBS roleswap::fuzz)
+# The mutant tests' settings are reproduced through the command line too.
+target_compile_definitions(fuzz_engine_tests PRIVATE ROLESWAP_FUZZ_CLI="$<TARGET_FILE:roleswap-fuzz>")
+add_dependencies(fuzz_engine_tests roleswap-fuzz)
 # Every recorded fuzz run is a path of the explorer with the same states and verdicts.
 roleswap_add_test(fuzz_differential_tests SOURCES differential_test.cpp LIBS roleswap::fuzz)
 # The explorer's mutants (tests/model/mutants.hpp), once the model component is in the tree.

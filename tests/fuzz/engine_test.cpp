@@ -266,23 +266,28 @@ TEST(ChaosFuzzer, ReplayFileRejectsGarbage) {
                std::invalid_argument);
 }
 
-#ifdef ROLESWAP_HAVE_MUTANTS
 // Each of the explorer's mutants (tests/model/mutants.hpp) under the swarm setting that targets the
 // rule it breaks, from seed 1, within a small fixed number of one-second runs. The run counts are the
 // measured first catch plus a margin (pinned: a change to the core or the engine may move them).
+// Each setting also has its roleswap-fuzz command line (checked by TargetedSettingsReproduceFromTheCommandLine).
+struct Targeted {
+  RunOptions opt;
+  int runs;
+  std::string cli;  ///< roleswap-fuzz flags that make the same runs (with --runs, --seed 1, --variant hardened)
+};
 RunOptions targeted(std::uint8_t robots) {
   RunOptions o = lossy(Variant::hardened, robots, 1, 0);
   o.duration_us = 1'000'000;
   o.initiate_mean_us = 2'000;  // concurrent initiators, all the time
   return o;
 }
-TEST(ChaosFuzzerMutants, IgnoreSequenceNumbers) {
+Targeted ignore_sequence_numbers_setting() {
   RunOptions o = hostile(4, 1);
   o.faults.partition_per_s = 0;
   o.initiate_mean_us = 5'000;
-  expect_caught_with_reproducing_replay<mutants::IgnoreSequenceNumbers>(o, 5, Violation::S3);
+  return {o, 5, "--robots 4 --loss 0.3 --dup 0.1 --reorder --jitter-ms 3 --crash 0.2 --clock-skew 100 --initiate-ms 5"};
 }
-TEST(ChaosFuzzerMutants, AcceptSecondLock) {
+Targeted accept_second_lock_setting() {
   // Messages overtake each other (jitter of a few round trips), so that a second initiator's LOCK
   // reaches a robot between the first attempt's SWAP and COMMIT; without repair the robot that
   // switched attempts stays role-less (S2). The explorer could not finish this one (3 robots x 2
@@ -291,9 +296,9 @@ TEST(ChaosFuzzerMutants, AcceptSecondLock) {
   o.team.timing.auto_repair = false;
   o.faults.reorder = true;
   o.faults.jitter_us = 3'000;
-  expect_caught_with_reproducing_replay<mutants::AcceptSecondLock>(o, 30, Violation::S2);
+  return {o, 30, "--robots 3 --run-seconds 1 --initiate-ms 2 --no-repair --reorder --jitter-ms 3"};
 }
-TEST(ChaosFuzzerMutants, RevertOnTimerAfterRelease) {
+Targeted revert_on_timer_after_release_setting() {
   // One-way partitions (a robot hears nobody) of about a lock timeout: a released robot misses the
   // COMMIT and every resend, its timer fires, it takes its old role back while another took it.
   RunOptions o = targeted(3);
@@ -301,9 +306,9 @@ TEST(ChaosFuzzerMutants, RevertOnTimerAfterRelease) {
   o.faults.partition_per_s = 5;
   o.faults.partition_mean_us = 1'000'000;
   o.faults.partition_shapes = 1u << static_cast<unsigned>(PartitionShape::one_way);
-  expect_caught_with_reproducing_replay<mutants::RevertOnTimerAfterRelease>(o, 5, Violation::S1);
+  return {o, 5, "--robots 3 --run-seconds 1 --initiate-ms 5 --partition 5 --partition-ms 1000 --partition-shapes one-way"};
 }
-TEST(ChaosFuzzerMutants, SkipRollback) {
+Targeted skip_rollback_setting() {
   // Loss with one resend and no retries makes SWAP phases fail often, so that released robots are
   // told ABORT; without repair the one that skipped its roll-back stays role-less (S2).
   RunOptions o = targeted(3);
@@ -312,9 +317,9 @@ TEST(ChaosFuzzerMutants, SkipRollback) {
   o.team.timing.max_resends = 1;
   o.team.timing.lock_retries = 0;
   o.team.timing.auto_repair = false;
-  expect_caught_with_reproducing_replay<mutants::SkipRollback>(o, 15, Violation::S2);
+  return {o, 15, "--robots 3 --run-seconds 1 --initiate-ms 5 --loss 0.3 --resends 1 --retries 0 --no-repair"};
 }
-TEST(ChaosFuzzerMutants, ReuseAttemptAfterRestart) {
+Targeted reuse_attempt_after_restart_setting() {
   // Frequent short crashes of a lone initiator, and late duplicates: an old acknowledgement replayed
   // after the restart renumbers the forgetful robot onto an attempt its teammate still holds (S1).
   RunOptions o = targeted(2);
@@ -324,7 +329,66 @@ TEST(ChaosFuzzerMutants, ReuseAttemptAfterRestart) {
   o.faults.crash_mean_downtime_us = 1'000;
   o.faults.dup = 0.5;
   o.faults.dup_max_lag_us = 20'000;
-  expect_caught_with_reproducing_replay<mutants::ReuseAttemptAfterRestart>(o, 30, Violation::S1);
+  return {o, 30,
+          "--robots 2 --run-seconds 1 --initiate-ms 1 --initiators 0 --crash 20 --crash-downtime-ms 1 --dup 0.5 --dup-lag-ms 20"};
+}
+
+#ifdef ROLESWAP_HAVE_MUTANTS
+TEST(ChaosFuzzerMutants, IgnoreSequenceNumbers) {
+  const Targeted t = ignore_sequence_numbers_setting();
+  expect_caught_with_reproducing_replay<mutants::IgnoreSequenceNumbers>(t.opt, t.runs, Violation::S3);
+}
+TEST(ChaosFuzzerMutants, AcceptSecondLock) {
+  const Targeted t = accept_second_lock_setting();
+  expect_caught_with_reproducing_replay<mutants::AcceptSecondLock>(t.opt, t.runs, Violation::S2);
+}
+TEST(ChaosFuzzerMutants, RevertOnTimerAfterRelease) {
+  const Targeted t = revert_on_timer_after_release_setting();
+  expect_caught_with_reproducing_replay<mutants::RevertOnTimerAfterRelease>(t.opt, t.runs, Violation::S1);
+}
+TEST(ChaosFuzzerMutants, SkipRollback) {
+  const Targeted t = skip_rollback_setting();
+  expect_caught_with_reproducing_replay<mutants::SkipRollback>(t.opt, t.runs, Violation::S2);
+}
+TEST(ChaosFuzzerMutants, ReuseAttemptAfterRestart) {
+  const Targeted t = reuse_attempt_after_restart_setting();
+  expect_caught_with_reproducing_replay<mutants::ReuseAttemptAfterRestart>(t.opt, t.runs, Violation::S1);
+}
+#endif
+
+#ifdef ROLESWAP_FUZZ_CLI
+TEST(ChaosFuzzerCli, TargetedSettingsReproduceFromTheCommandLine) {
+  // The real core under each mutant test's setting, once through the engine and once through
+  // roleswap-fuzz with the setting's flags: the same runs (steps, messages, swaps).
+  for (const Targeted& t : {ignore_sequence_numbers_setting(), accept_second_lock_setting(),
+                            revert_on_timer_after_release_setting(), skip_rollback_setting(),
+                            reuse_attempt_after_restart_setting()}) {
+    std::uint64_t steps = 0, messages = 0, committed = 0;
+    for (int i = 0; i < t.runs; ++i) {
+      RunOptions o = t.opt;
+      o.seed = o.faults.seed = 1 + static_cast<std::uint64_t>(i);
+      o.record = false;
+      const RunResult r = Engine<>(o).run();
+      ASSERT_TRUE(r.ok()) << t.cli << ": " << r.detail;
+      steps += r.steps;
+      messages += r.messages;
+      committed += r.swaps.committed;
+    }
+    const std::string cmd = std::string(ROLESWAP_FUZZ_CLI) + " --variant hardened --seed 1 --runs " +
+                            std::to_string(t.runs) + " " + t.cli + " --json -";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+    EXPECT_EQ(pclose(p), 0) << cmd;
+    const nlohmann::json j = nlohmann::json::parse(out);
+    EXPECT_EQ(j.at("steps").get<std::uint64_t>(), steps) << cmd;
+    EXPECT_EQ(j.at("messages").get<std::uint64_t>(), messages) << cmd;
+    EXPECT_EQ(j.at("swaps").at("committed").get<std::uint64_t>(), committed) << cmd;
+    std::printf("%s: %llu steps, %llu committed\n", t.cli.c_str(), static_cast<unsigned long long>(steps),
+                static_cast<unsigned long long>(committed));
+  }
 }
 #endif
 
