@@ -33,9 +33,9 @@
 
 namespace roleswap::fuzz {
 
-/// A recorded step is one of the explorer's actions (deliver / drop / duplicate / timer / initiate /
-/// crash; partition and advance are the explorer's only: the fuzzer's partitions drop messages one by
-/// one, and its time is concrete).
+/// A recorded step is one of the explorer's actions: deliver / drop / duplicate / timer / initiate /
+/// crash. (The fuzzer's partitions drop messages one by one; a partition step, the explorer's
+/// isolation, only comes from the explorer's replay files; advance, bounded time, never.)
 using model::ActionKind;
 using model::StepEffects;
 
@@ -87,6 +87,16 @@ struct Schedule {
   TimeUs pct_horizon_us = kNever;     ///< change points fall in [0, min(horizon, run end))
 };
 
+/// The team after one event, as the engine judged it.
+struct Checkpoint {
+  std::size_t trace_length = 0;            ///< recorded steps so far (with RunOptions::record)
+  const NodeState* node = nullptr;         ///< the robots' states, indexed by robot
+  std::uint64_t in_flight = 0;             ///< messages the fault model still has to deliver
+  bool exclusive = true;                   ///< S1 holds
+  bool valid_when_quiet = true;            ///< S2 holds (true when not quiet)
+  bool stale_acted = false;                ///< S3: this event acted on a stale message
+};
+
 struct RunOptions {
   TeamConfig team{};
   FaultConfig faults{};
@@ -105,18 +115,9 @@ struct RunOptions {
   std::uint8_t check = 0xFF;
   /// Called after every event the engine executes (tests: tests/fuzz/differential_test.cpp compares
   /// each with model::Cluster). Empty: no call.
-  std::function<void(const struct Checkpoint&)> observer{};
+  std::function<void(const Checkpoint&)> observer{};
 };
 
-/// The team after one event, as the engine judged it.
-struct Checkpoint {
-  std::size_t trace_length = 0;            ///< recorded steps so far (with RunOptions::record)
-  const NodeState* node = nullptr;         ///< the robots' states, indexed by robot
-  std::uint64_t in_flight = 0;             ///< messages the fault model still has to deliver
-  bool exclusive = true;                   ///< S1 holds
-  bool valid_when_quiet = true;            ///< S2 holds (true when not quiet)
-  bool stale_acted = false;                ///< S3: this event acted on a stale message
-};
 
 /// The time within which, once faults stop, every lock must be released and every robot hold a role
 /// (hardened, roles == robots): two repair delays, then every retry of one attempt with its back-off,
