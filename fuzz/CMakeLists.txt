@@ -60,6 +60,6 @@ target_link_libraries(roleswap_fuzz PUBLIC roleswap::faults roleswap::model nloh
 target_compile_definitions(roleswap_fuzz PUBLIC ROLESWAP_FAULT_POINTS)
 roleswap_warnings(roleswap_fuzz)
 add_executable(roleswap-fuzz src/roleswap_fuzz.cpp)
-target_link_libraries(roleswap-fuzz PRIVATE roleswap::fuzz)
+target_link_libraries(roleswap-fuzz PRIVATE roleswap::fuzz roleswap::cli)
 roleswap_warnings(roleswap-fuzz)
 install(TARGETS roleswap-fuzz)

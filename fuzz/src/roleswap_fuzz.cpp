@@ -1,5 +1,4 @@
 // roleswap-fuzz: the chaos fuzzer's command line (contract in docs/fuzzing.md).
-#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -7,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "roleswap/cli.hpp"
 #include "roleswap/fuzz/engine.hpp"
 #include "roleswap/fuzz/report.hpp"
 
@@ -145,13 +145,9 @@ int main(int argc, char** argv) {
   app.add_option("--dup-lag-ms", dup_lag_ms, "a duplicate arrives up to this long after the copy before, ms (default 200)")
       ->check(CLI::Range(0.0, 60000.0));
   app.add_option("--check", check_items, "properties checked, e.g. S1,S3 (default S1,S2,S3,liveness)")->delimiter(',');
-  try {
-    app.parse(argc, argv);
-    if (replay_file.empty() && runs == 0 && seconds == 0) throw CLI::ValidationError("one of --runs or --seconds is required");
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const auto stop = roleswap::cli::parse_command_line(app, argc, argv)) return *stop;
+  if (replay_file.empty() && runs == 0 && seconds == 0)
+    return roleswap::cli::usage_error("roleswap-fuzz", "one of --runs or --seconds is required");
   if (!replay_file.empty()) return replay_main(replay_file);
 
   FaultConfig base;
