@@ -443,22 +443,29 @@ class Cluster {
     normalise_network(w);
   }
 
+  /// One robot's time values under the timing model (see docs/verification.md, "Time abstraction").
+  void abstract_time(NodeState& s) const {
+    if (spec_.bounds.timing == TimingModel::bounded) {
+      // Relative deadlines, rounded up to whole quanta (discrete time).
+      if (s.deadline != kNever) {
+        const TimeUs q = spec_.bounds.quantum_us;
+        TimeUs quanta = s.deadline <= 0 ? 0 : (s.deadline + q - 1) / q;
+        if (quanta > 250) quanta = 250;
+        s.deadline = quanta * q;
+      }
+    } else {
+      // Untimed: only whether the timer is armed matters, and the jitter generator only feeds
+      // deadline values, so it is abstracted away too.
+      if (s.deadline != kNever) s.deadline = 0;
+      s.rng = 1;
+    }
+  }
+
   /// canonical_values() after a step that changed only `actor`'s records (if any) and the network of
   /// a canonical World: every other robot's values are canonical already.
   bool actor_canonical_values(World& w, RobotId actor) const {
     if (actor != kNoRobot) {
-      NodeState& s = w.node[actor];
-      if (spec_.bounds.timing == TimingModel::bounded) {
-        if (s.deadline != kNever) {
-          const TimeUs q = spec_.bounds.quantum_us;
-          TimeUs quanta = s.deadline <= 0 ? 0 : (s.deadline + q - 1) / q;
-          if (quanta > 250) quanta = 250;
-          s.deadline = quanta * q;
-        }
-      } else {
-        if (s.deadline != kNever) s.deadline = 0;
-        s.rng = 1;
-      }
+      abstract_time(w.node[actor]);
       if (w.crashes_left == 0) w.durable[actor] = Durable{};
     }
     bool changed = rename_lamport(w);
@@ -473,23 +480,7 @@ class Cluster {
   /// timer ranks renumbered (values outside the stepping robot changed).
   bool canonical_values(World& w) const {
     const Bounds& b = spec_.bounds;
-    for (RobotId r = 0; r < n_; ++r) {
-      NodeState& s = w.node[r];
-      if (b.timing == TimingModel::bounded) {
-        // Relative deadlines, rounded up to whole quanta (discrete time).
-        if (s.deadline != kNever) {
-          const TimeUs q = b.quantum_us;
-          TimeUs quanta = s.deadline <= 0 ? 0 : (s.deadline + q - 1) / q;
-          if (quanta > 250) quanta = 250;
-          s.deadline = quanta * q;
-        }
-      } else {
-        // Untimed: only whether the timer is armed matters, and the jitter generator only feeds
-        // deadline values, so it is abstracted away too.
-        if (s.deadline != kNever) s.deadline = 0;
-        s.rng = 1;
-      }
-    }
+    for (RobotId r = 0; r < n_; ++r) abstract_time(w.node[r]);
     if (w.crashes_left == 0)  // durable records are only ever read by a restart
       for (RobotId r = 0; r < n_; ++r) w.durable[r] = Durable{};
     bool changed = rename_lamport(w);
