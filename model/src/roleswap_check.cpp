@@ -283,6 +283,7 @@ int main(int argc, char** argv) {
                 static_cast<double>(res.peak_memory_bytes) / 1e6, res.collision_probability,
                 res.complete ? "" : ("  [" + res.stop_reason + "]").c_str());
   human << line;
+  if (res.depth_saturated) human << "  depth: some states lie deeper than " << res.depth << " (the frontier counts no further)\n";
   if (res.blocked) human << "  " << res.blocked << " steps waited on a full link (channel capacity bound)\n";
   if (res.trace_rebuild_states)
     human << "  traces rebuilt by a second search over " << res.trace_rebuild_states << " states in " << res.trace_rebuild_seconds
@@ -300,6 +301,7 @@ int main(int argc, char** argv) {
   report["transitions"] = res.transitions;
   report["blocked_steps"] = res.blocked;
   report["depth"] = res.depth;
+  if (res.depth_saturated) report["depth_saturated"] = true;
   report["seconds"] = res.seconds;
   report["states_per_second"] = res.states_per_second;
   report["cpu_seconds"] = res.cpu_seconds;

@@ -89,6 +89,7 @@ struct SearchResult {
   std::uint64_t transitions = 0;
   std::uint64_t blocked = 0;  ///< steps that waited on a full link (channel bound)
   std::uint64_t depth = 0;
+  bool depth_saturated = false;  ///< some state lies deeper than the frontier records count (depth is a lower bound)
   double seconds = 0;
   double cpu_seconds = 0;             ///< CPU time of the search (the machine may be shared)
   double states_per_second = 0;
@@ -299,7 +300,7 @@ class RecordQueue {
   bool empty() const { return count_ == 0; }
   std::size_t size() const { return count_; }
   /// The next record; it stays valid until the next pop().
-  /// Records begin with their total length (u16).
+  /// Records begin with a u32 whose low 12 bits are their total length.
   const std::uint8_t* pop() {
     if (read_ >= chunks_.front().used) {
       // Keep the chunk being read alive until the next pop.
@@ -309,9 +310,9 @@ class RecordQueue {
       read_ = 0;
     }
     const std::uint8_t* p = chunks_.front().data.get() + read_;
-    std::uint16_t len;
-    std::memcpy(&len, p, 2);
-    read_ += len;
+    std::uint32_t head;
+    std::memcpy(&head, p, 4);
+    read_ += head & kLengthMask;
     --count_;
     return p;
   }
@@ -319,6 +320,12 @@ class RecordQueue {
 
  private:
   static constexpr std::size_t kChunk = 4u << 20;
+ public:
+  static constexpr std::uint32_t kLengthBits = 12, kLengthMask = (1u << kLengthBits) - 1;
+  /// The depth a frontier record can carry (20 bits); deeper states are reported at this depth.
+  static constexpr std::uint32_t kMaxDepth = (1u << (32 - kLengthBits)) - 1;
+
+ private:
   struct Chunk {
     std::unique_ptr<std::uint8_t[]> data;
     std::size_t used;
@@ -581,7 +588,7 @@ class Checker {
   // looked up.
   struct Batch {
     std::uint32_t id = 0;
-    std::uint16_t depth = 0;
+    std::uint32_t depth = 0;
     bool deadlock = false, blocked_protocol = false;
     std::uint64_t blocked = 0;  ///< steps that waited on a full link (counted when the batch is looked up)
     std::vector<Successor> succs;
@@ -602,14 +609,19 @@ class Checker {
     // whole expansion's time to arrive (the table is far bigger than the caches). DFS's order depends on
     // each lookup at once, and --check-determinism reports as it builds.
     const bool pipelined = !lifo && !opt_.check_determinism;
-    // Frontier records: [u16 total length][u16 depth][u32 id][encoding]. BFS: one FIFO; DFS: a stack.
+    // Frontier records: [u32: total length (12 bits) | depth (20 bits)][u32 id][encoding]. BFS: one
+    // FIFO; DFS: a stack. A depth beyond kMaxDepth (only DFS paths and time-passing loops get near it)
+    // stays at kMaxDepth and the result says so.
+    using Q = detail::RecordQueue;
     constexpr std::size_t kHead = 8;
+    if (c_.max_encoded_size() + kHead > Q::kLengthMask) throw std::logic_error("roleswap::model: a state record is too long for the frontier");
     detail::RecordQueue queue;
     std::vector<std::uint8_t> stack, popped;
     std::vector<std::size_t> stack_at;
     // Makes room for a record of `len` bytes and returns where to write it.
-    auto push_slot = [&](std::uint32_t id, std::uint16_t depth, std::size_t len) {
-      const auto total = static_cast<std::uint16_t>(kHead + len);
+    auto push_slot = [&](std::uint32_t id, std::uint32_t depth, std::size_t len) {
+      const auto total = static_cast<std::uint32_t>(kHead + len);
+      const std::uint32_t head = total | std::min(depth, Q::kMaxDepth) << Q::kLengthBits;
       std::uint8_t* p;
       if (lifo) {
         stack_at.push_back(stack.size());
@@ -618,12 +630,11 @@ class Checker {
       } else {
         p = queue.push(total);
       }
-      std::memcpy(p, &total, 2);
-      std::memcpy(p + 2, &depth, 2);
+      std::memcpy(p, &head, 4);
       std::memcpy(p + 4, &id, 4);
       return p + kHead;
     };
-    auto push = [&](std::uint32_t id, std::uint16_t depth, const std::uint8_t* b, std::size_t len) {
+    auto push = [&](std::uint32_t id, std::uint32_t depth, const std::uint8_t* b, std::size_t len) {
       std::memcpy(push_slot(id, depth, len), b, len);
     };
 
@@ -703,6 +714,7 @@ class Checker {
     // whether to stop.
     auto flush = [&](Batch& bt) {
       if (bt.depth > res_.depth) res_.depth = bt.depth;
+      if (bt.depth >= Q::kMaxDepth) res_.depth_saturated = true;
       res_.blocked += bt.blocked;
       if (bt.deadlock && !violated(Property::deadlock))
         report(Property::deadlock, path_to(bt.id),
@@ -723,7 +735,7 @@ class Checker {
           ++states;
           if (keep_parents_) parents_.push_back({bt.id, sc.index});
           if (graph) busy_.push_back(sc.busy);
-          std::uint8_t* slot = push_slot(sid, static_cast<std::uint16_t>(bt.depth + 1), sc.len);
+          std::uint8_t* slot = push_slot(sid, bt.depth + 1, sc.len);
           if (sc.built || exact) std::memcpy(slot, b, sc.len);
           else c_.assemble(prec, bt.deltas[i], slot);
         }
@@ -782,9 +794,10 @@ class Checker {
         }
         rec = queue.pop();
       }
-      std::uint16_t total;
-      std::memcpy(&total, rec, 2);
-      std::memcpy(&building->depth, rec + 2, 2);
+      std::uint32_t head;
+      std::memcpy(&head, rec, 4);
+      const std::uint32_t total = head & Q::kLengthMask;
+      building->depth = head >> Q::kLengthBits;
       std::memcpy(&building->id, rec + 4, 4);
       const std::uint8_t* prec = rec + kHead;
       c_.decode(prec, w);
