@@ -146,7 +146,11 @@ TEST(ModelModes, ExactDfsAndFingerprintsAgree) {
   const auto a = check(s), b = check(s, exact), d = check(s, dfs), e = check(s, det);
   EXPECT_EQ(a.states, b.states);
   EXPECT_EQ(a.states, d.states);
+  EXPECT_EQ(a.transitions, d.transitions);
   EXPECT_EQ(a.states, e.states);
+  // Depth-first keeps only its path (about 20 states deep here), breadth-first a whole level.
+  EXPECT_LT(d.peak_frontier, 64u * 1024u);
+  EXPECT_GE(a.peak_frontier, 1u << 20);
   EXPECT_EQ(b.collision_probability, 0.0);
   EXPECT_EQ(verdict_of(e, Property::determinism), Verdict::holds);
 }
@@ -306,7 +310,9 @@ TEST(ModelMutants, AcceptSecondLock) {
   std::string all;
   for (const auto& o : r.properties) all += std::string(to_string(o.property)) + "=" + to_string(o.verdict) + " ";
   ASSERT_EQ(verdict_of(r, Property::S2), Verdict::violated) << all;
-  EXPECT_EQ(r.find(Property::S2)->witness->steps.size(), 24u);
+  // The depth-first search enters each state's first new successor (a path stack): its trace is the
+  // path it was on when it met the violation.
+  EXPECT_EQ(r.find(Property::S2)->witness->steps.size(), 35u);
   expect_replays<mutants::AcceptSecondLock>(s, r, Property::S2);
 }
 

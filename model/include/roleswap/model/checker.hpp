@@ -542,6 +542,20 @@ class Checker {
     bool stale_acted, commit, exclusive, valid_quiet;
   };
 
+  // What check_successor() needs of the step just taken from w (next_, eff_).
+  void summarise(Successor& sc, const World& w, bool graph) const {
+    sc.stale_acted = eff_.stale_acted;
+    for (const Event& e : eff_.out.events) {
+      if (e.kind == EventKind::swap_committed) sc.commit = true;
+      if (e.kind == EventKind::role_taken && e.role < 32 && initial_holder_[e.role] != eff_.actor)
+        sc.roles_moved |= 1u << e.role;
+    }
+    sc.exclusive = exclusive_roles(c_.team(), next_);
+    sc.valid_quiet = valid_when_quiet(c_, next_);
+    sc.busy = graph ? liveness_mask(next_) : 0;
+    sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
+  }
+
   bool safety_violated() {
     for (Property p : {Property::S1, Property::S2, Property::S3, Property::deadlock, Property::determinism})
       if (violated(p)) return true;
@@ -609,27 +623,18 @@ class Checker {
     // whole expansion's time to arrive (the table is far bigger than the caches). DFS's order depends on
     // each lookup at once, and --check-determinism reports as it builds.
     const bool pipelined = !lifo && !opt_.check_determinism;
-    // Frontier records: [u32: total length (12 bits) | depth (20 bits)][u32 id][encoding]. BFS: one
-    // FIFO; DFS: a stack. A depth beyond kMaxDepth (only DFS paths and time-passing loops get near it)
-    // stays at kMaxDepth and the result says so.
+    // BFS frontier records: [u32: total length (12 bits) | depth (20 bits)][u32 id][encoding], in one
+    // FIFO. A depth beyond kMaxDepth (only time-passing loops get near it) stays at kMaxDepth and the
+    // result says so.
     using Q = detail::RecordQueue;
     constexpr std::size_t kHead = 8;
     if (c_.max_encoded_size() + kHead > Q::kLengthMask) throw std::logic_error("roleswap::model: a state record is too long for the frontier");
     detail::RecordQueue queue;
-    std::vector<std::uint8_t> stack, popped;
-    std::vector<std::size_t> stack_at;
     // Makes room for a record of `len` bytes and returns where to write it.
     auto push_slot = [&](std::uint32_t id, std::uint32_t depth, std::size_t len) {
       const auto total = static_cast<std::uint32_t>(kHead + len);
       const std::uint32_t head = total | std::min(depth, Q::kMaxDepth) << Q::kLengthBits;
-      std::uint8_t* p;
-      if (lifo) {
-        stack_at.push_back(stack.size());
-        stack.resize(stack.size() + total);
-        p = stack.data() + stack_at.back();
-      } else {
-        p = queue.push(total);
-      }
+      std::uint8_t* p = queue.push(total);
       std::memcpy(p, &head, 4);
       std::memcpy(p + 4, &id, 4);
       return p + kHead;
@@ -644,7 +649,8 @@ class Checker {
     std::uint64_t states = 1;
     if (keep_parents_) parents_.push_back({0, 0});
     if (graph) busy_.push_back(liveness_mask(w0));
-    push(0, 0, buf_.data(), len0);
+    std::vector<std::uint8_t> root(buf_.data(), buf_.data() + len0);
+    if (!lifo) push(0, 0, buf_.data(), len0);
     if (!exclusive_roles(c_.team(), w0)) report(Property::S1, Path{});
     if (!valid_when_quiet(c_, w0)) report(Property::S2, Path{});
 
@@ -689,16 +695,7 @@ class Checker {
         sc.built = built;
         sc.fp = fp;
         visited.prefetch(sc.fp);
-        sc.stale_acted = eff_.stale_acted;
-        for (const Event& e : eff_.out.events) {
-          if (e.kind == EventKind::swap_committed) sc.commit = true;
-          if (e.kind == EventKind::role_taken && e.role < 32 && initial_holder_[e.role] != eff_.actor)
-            sc.roles_moved |= 1u << e.role;
-        }
-        sc.exclusive = exclusive_roles(c_.team(), next_);
-        sc.valid_quiet = valid_when_quiet(c_, next_);
-        sc.busy = graph ? liveness_mask(next_) : 0;
-        sc.label = graph && a.is_protocol_step() ? label_of(w, a) : 0;
+        summarise(sc, w, graph);
         if (opt_.check_determinism) {
           if (!built) c_.assemble(prec, delta, out);
           check_determinism_fast(w, prec, a, bt.id, index, out, len, fp);
@@ -708,6 +705,41 @@ class Checker {
       });
       bt.deadlock = protocol_steps == 0 && busy_mask(w) != 0;
       bt.blocked_protocol = blocked_protocol != 0;
+    };
+
+    // Every few thousand states: the frontier's peak, the progress line, the memory bound.
+    auto sample = [&](std::size_t fbytes, std::size_t fstates, std::uint32_t depth) {
+      const auto now = std::chrono::steady_clock::now();
+      if (fbytes > res_.peak_frontier) res_.peak_frontier = fbytes;
+      if (opt_.progress && now - last_progress >= std::chrono::seconds(1)) {
+        last_progress = now;
+        const double el = std::chrono::duration<double>(now - start_).count();
+        std::fprintf(stderr, "states %llu  rate %.0f/s  frontier %zu states (%.1f MB)  depth %u  elapsed %.0fs\n",
+                     static_cast<unsigned long long>(states), static_cast<double>(states) / el, fstates,
+                     static_cast<double>(fbytes) / 1e6, depth, el);
+      }
+      if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + parents_.size() * sizeof(detail::Parent) +
+                                           edges_.size() * sizeof(detail::Edge) >
+                                       opt_.max_memory_bytes) {
+        res_.stop_reason = "memory bound reached";
+        stopped = true;
+      }
+    };
+    // After each expansion: the state bound, --stop-at-first, the properties asked to stop at.
+    auto check_bounds = [&] {
+      if (opt_.max_states && states >= opt_.max_states) {
+        res_.stop_reason = "state bound reached";
+        stopped = true;
+      }
+      if (opt_.stop_at_first && safety_violated()) {
+        res_.stop_reason = "stopped at the first violation (--stop-at-first)";
+        stopped = true;
+      }
+      if (!stop_when_.empty()) {
+        bool all = true;
+        for (Property p : stop_when_) all = all && violated(p);
+        if (all) stopped = true;
+      }
     };
 
     // Looks a batch up, in order (so that "first" and "shortest" mean what they meant), then decides
@@ -743,57 +775,104 @@ class Checker {
         check_successor(sc, bt.id, inserted);
       }
 
-      if ((states & 0xFFF) == 0 || (res_.transitions & 0x3FFF) < bt.succs.size()) {
-        const auto now = std::chrono::steady_clock::now();
-        const std::size_t fbytes = queue.memory_bytes() + stack.capacity();
-        if (fbytes > res_.peak_frontier) res_.peak_frontier = fbytes;
-        if (opt_.progress && now - last_progress >= std::chrono::seconds(1)) {
-          last_progress = now;
-          const double el = std::chrono::duration<double>(now - start_).count();
-          std::fprintf(stderr, "states %llu  rate %.0f/s  frontier %zu states (%.1f MB)  depth %u  elapsed %.0fs\n",
-                       static_cast<unsigned long long>(states), static_cast<double>(states) / el,
-                       lifo ? stack_at.size() : queue.size(), static_cast<double>(fbytes) / 1e6, bt.depth, el);
-        }
-        if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + parents_.size() * sizeof(detail::Parent) +
-                                             edges_.size() * sizeof(detail::Edge) >
-                                         opt_.max_memory_bytes) {
-          res_.stop_reason = "memory bound reached";
-          stopped = true;
-        }
-      }
-      if (opt_.max_states && states >= opt_.max_states) {
-        res_.stop_reason = "state bound reached";
-        stopped = true;
-      }
-      if (opt_.stop_at_first && safety_violated()) {
-        res_.stop_reason = "stopped at the first violation (--stop-at-first)";
-        stopped = true;
-      }
-      if (!stop_when_.empty()) {
-        bool all = true;
-        for (Property p : stop_when_) all = all && violated(p);
-        if (all) stopped = true;
-      }
+      if ((states & 0xFFF) == 0 || (res_.transitions & 0x3FFF) < bt.succs.size())
+        sample(queue.memory_bytes(), queue.size(), bt.depth);
+      check_bounds();
     };
-
-    while (!stopped) {
-      const std::uint8_t* rec;
-      if (lifo) {
-        if (stack_at.empty()) break;
-        const std::size_t at = stack_at.back();
-        stack_at.pop_back();
-        popped.assign(stack.begin() + static_cast<std::ptrdiff_t>(at), stack.end());
-        stack.resize(at);
-        rec = popped.data();
-      } else {
-        if (queue.empty()) {
-          if (!pending) break;
-          flush(*pending);  // its new states refill the queue
-          pending = nullptr;
-          continue;
-        }
-        rec = queue.pop();
+    // DFS: a stack of the states on the current path, each with its record and the index of the next
+    // step to try. A state's successors are computed one at a time and the first new one is entered,
+    // so memory is the path (its depth times a record), not every unexplored successor; a state is
+    // decoded again when the search returns to it.
+    struct Frame {
+      std::uint32_t id, depth;
+      std::uint16_t cursor;
+      std::uint32_t protocol_steps, blocked_protocol;
+      std::size_t at, len;
+    };
+    std::vector<Frame> path;
+    std::vector<std::uint8_t> path_bytes, child(maxlen + 16);
+    if (lifo) {
+      path.push_back({0, 0, 0, 0, 0, 0, len0});
+      path_bytes = root;
+    }
+    typename Cluster<NodeT>::Delta delta;
+    std::uint32_t decoded = UINT32_MAX;
+    while (lifo && !stopped && !path.empty()) {
+      Frame& f = path.back();
+      const std::uint8_t* prec = path_bytes.data() + f.at;
+      if (decoded != f.id) {
+        c_.decode(prec, w);
+        c_.hash_record(prec, hashes_);
+        decoded = f.id;
       }
+      if (f.depth > res_.depth) res_.depth = f.depth;
+      bool entered = false;
+      std::uint32_t child_id = 0;
+      std::size_t child_len = 0;
+      std::uint16_t k = 0;
+      c_.for_each_action(w, [&](const Action& a) {
+        const std::uint16_t index = k++;
+        if (entered || index < f.cursor) return;
+        f.cursor = static_cast<std::uint16_t>(index + 1);
+        next_.assign(w);
+        std::size_t len = 0;
+        bool built = false;
+        std::uint64_t fp = 0;
+        if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, delta, child.data(), len, built, fp) == StepStatus::blocked) {
+          ++res_.blocked;
+          if (a.is_protocol_step()) ++f.blocked_protocol;
+          return;
+        }
+        if (a.is_protocol_step()) ++f.protocol_steps;
+        Successor sc{};
+        sc.action = a;
+        sc.index = index;
+        summarise(sc, w, graph);
+        if (!built && (exact || opt_.check_determinism)) {
+          c_.assemble(prec, delta, child.data());
+          built = true;
+        }
+        if (opt_.check_determinism) check_determinism_fast(w, prec, a, f.id, index, child.data(), len, fp);
+        ++res_.transitions;
+        ++lookups;
+        const auto [sid, inserted] = visited.insert(child.data(), len, fp, static_cast<std::uint32_t>(states));
+        if (inserted) {
+          ++states;
+          if (keep_parents_) parents_.push_back({f.id, index});
+          if (graph) busy_.push_back(sc.busy);
+          if (!built) c_.assemble(prec, delta, child.data());
+          entered = true;
+          child_id = sid;
+          child_len = len;
+        }
+        if (graph && a.is_protocol_step()) edges_.push_back({f.id, sid, sc.label, index});
+        check_successor(sc, f.id, inserted);
+      });
+      if (entered) {
+        const Frame next{child_id, std::min(f.depth + 1, Q::kMaxDepth), 0, 0, 0, path_bytes.size(), child_len};
+        if (next.depth >= Q::kMaxDepth) res_.depth_saturated = true;
+        path_bytes.insert(path_bytes.end(), child.data(), child.data() + child_len);
+        path.push_back(next);
+        if ((states & 0xFFF) == 0) sample(path_bytes.capacity() + path.capacity() * sizeof(Frame), path.size(), next.depth);
+      } else {
+        if (f.protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock))
+          report(Property::deadlock, path_to(f.id),
+                 f.blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
+                                    : "a robot is busy and no delivery or timer can happen");
+        path_bytes.resize(f.at);
+        path.pop_back();
+      }
+      check_bounds();
+    }
+    while (!lifo && !stopped) {
+      const std::uint8_t* rec;
+      if (queue.empty()) {
+        if (!pending) break;
+        flush(*pending);  // its new states refill the queue
+        pending = nullptr;
+        continue;
+      }
+      rec = queue.pop();
       std::uint32_t head;
       std::memcpy(&head, rec, 4);
       const std::uint32_t total = head & Q::kLengthMask;
