@@ -75,6 +75,12 @@ struct ClusterSpec {
   /// The proposals an initiator may make. Empty: every valid complete assignment (pins respected).
   std::vector<Assignment> proposals{};
   bool symmetry = false;  ///< canonicalise up to permutations of interchangeable (unpinned) roles
+  /// Rename Lamport numbers (see rename_lamport). Off only to check the renaming against the
+  /// concrete numbers (tests/model): without it retry and repair loops are infinite chains.
+  bool lamport_renaming = true;
+  /// Explore the wide variant of a step that starts an attempt below a Lamport gap of two (see
+  /// for_each_action). Off only to show, in tests/model, what the renaming misses without it.
+  bool lamport_wide_steps = true;
 };
 
 struct InFlight {
@@ -223,14 +229,27 @@ class Cluster {
     // Deliveries: any message (FIFO: the oldest on its link).
     for (std::uint16_t i = 0; i < w.nmsg; ++i)
       if (!b.fifo || first_on_link(w, i)) f(Action{ActionKind::deliver, w.net[i].msg.to, i});
+    // A step that starts an attempt takes the new Lamport value x = (the robot's highest) + 1. If x is
+    // missing and x + 1 present, the renamed gap of two below x + 1 stands for every concrete gap of
+    // two or more, and the successor differs: x + 1 right above x (the gap was two) or a gap of two
+    // above x (it was three or more). Such a step is listed twice, the second time `wide` (see step()).
+    LamportGaps gaps;
     // Timers.
     for (RobotId r = 0; r < n_; ++r)
-      if (timer_may_fire(w, r)) f(Action{ActionKind::timer, r, 0});
+      if (timer_may_fire(w, r)) {
+        f(Action{ActionKind::timer, r, 0});
+        if (timer_starts_attempt(w.node[r]) && gaps.below_gap_of_two(*this, w, r))
+          f(Action{ActionKind::timer, r, 0, true});
+      }
     if (b.timing == TimingModel::bounded && time_may_pass(w)) f(Action{ActionKind::advance, kNoRobot, 0});
     // Initiations.
     for (RobotId r = 0; r < n_; ++r) {
       if (w.attempts_left[r] == 0 || w.node[r].phase != Phase::idle) continue;
-      for (std::uint16_t p = 0; p < spec_.proposals.size(); ++p) f(Action{ActionKind::initiate, r, p});
+      const bool wide = gaps.below_gap_of_two(*this, w, r);
+      for (std::uint16_t p = 0; p < spec_.proposals.size(); ++p) {
+        f(Action{ActionKind::initiate, r, p});
+        if (wide) f(Action{ActionKind::initiate, r, p, true});
+      }
     }
     // Faults.
     if (w.drops_left > 0)
@@ -350,7 +369,7 @@ class Cluster {
                                  bool& built, std::uint64_t& fp) const {
     if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
     bool full = !delta_ok_ || a.kind == ActionKind::crash || a.kind == ActionKind::partition ||
-                a.kind == ActionKind::advance;
+                a.kind == ActionKind::advance || a.wide;  // wide: every value above the new one moved
     if (full ? canonical_values(w) : actor_canonical_values(w, eff.actor)) full = true;
     if (!full && prepare_delta(parent, ph, w, a, eff.actor, d, fp)) {
       built = false;
@@ -372,6 +391,18 @@ class Cluster {
   /// One step without canonicalisation (apply() = step() + canonicalise()).
   StepStatus step(World& w, const Action& a, StepEffects& eff) const {
     eff.clear();
+    // Wide: the same step from the representative with the gap above the new value x one wider (every
+    // value above x moved up by one; the renaming maps it back to the parent). Not an attempt start
+    // after all (a test mutant may differ from the prediction): nothing new, the narrow step covers it.
+    const std::uint32_t wide_at = a.wide ? next_attempt_seq(w.node[a.robot]) : 0;
+    if (a.wide) shift_lamport_above(w, wide_at);
+    const StepStatus st = step_plain(w, a, eff);
+    if (a.wide && st == StepStatus::ok && w.node[a.robot].seq != wide_at) return StepStatus::blocked;
+    return st;
+  }
+
+ private:
+  StepStatus step_plain(World& w, const Action& a, StepEffects& eff) const {
     switch (a.kind) {
       case ActionKind::deliver: {
         const Message m = w.net[a.arg].msg;
@@ -434,6 +465,64 @@ class Cluster {
     }
     return StepStatus::ok;
   }
+
+  // ---- Lamport gaps (the wide steps) ------------------------------------------------------------
+
+  // The value the robot's next attempt takes (Node::start_attempt: its highest value heard + 1).
+  std::uint32_t next_attempt_seq(const NodeState& s) const {
+    const bool hardened = spec_.team.variant == Variant::hardened;
+    return (hardened && s.attempt.seq > s.seq ? s.attempt.seq : s.seq) + 1;
+  }
+  // Whether firing this timer starts an attempt (Node::on_timer): a retry after backoff, or a repair.
+  bool timer_starts_attempt(const NodeState& s) const {
+    return s.phase == Phase::backoff ||
+           (s.phase == Phase::idle && s.role == kNoRole && spec_.team.variant == Variant::hardened);
+  }
+  template <class W, class F>  // W: World or const World
+  void for_each_lamport(W& w, F&& f) const {
+    for (RobotId r = 0; r < n_; ++r) {
+      f(w.node[r].attempt.seq);
+      f(w.node[r].last_decided.seq);
+      f(w.node[r].seq);
+      f(w.durable[r].promised.seq);
+      f(w.durable[r].last_decided.seq);
+    }
+    for (std::size_t i = 0; i < w.nmsg; ++i) {
+      f(w.net[i].msg.attempt.seq);
+      f(w.net[i].msg.hint_seq);
+    }
+  }
+  void shift_lamport_above(World& w, std::uint32_t x) const {
+    for_each_lamport(w, [&](std::uint32_t& v) {
+      if (v > x) ++v;
+    });
+  }
+  // The Lamport values of one World, gathered on first use (most states never ask).
+  struct LamportGaps {
+    bool ready = false, big = false;
+    std::uint64_t bits = 0;  ///< values below 64
+    bool present(const Cluster& c, const World& w, std::uint32_t v) {
+      if (!ready) {
+        ready = true;
+        c.for_each_lamport(w, [&](const std::uint32_t& x) {
+          if (x < 64) bits |= std::uint64_t{1} << x;
+          else big = true;
+        });
+      }
+      if (v < 64) return (bits >> v) & 1u;
+      if (!big) return false;
+      bool found = false;
+      c.for_each_lamport(w, [&](const std::uint32_t& x) { found = found || x == v; });
+      return found;
+    }
+    bool below_gap_of_two(const Cluster& c, const World& w, RobotId r) {
+      if (!c.spec_.lamport_renaming || !c.spec_.lamport_wide_steps) return false;
+      const std::uint32_t x = c.next_attempt_seq(w.node[r]);
+      return !present(c, w, x) && present(c, w, x + 1);
+    }
+  };
+
+ public:
 
   // ---- abstraction ------------------------------------------------------------------------------
 
@@ -937,6 +1026,7 @@ class Cluster {
   // order-preserving map that keeps 0 and shrinks every gap of two or more to exactly two preserves
   // every comparison the code makes now and after one increment (one step adds at most one).
   bool rename_lamport(World& w) const {
+    if (!spec_.lamport_renaming) return false;
     {
       // Fast path: every value below 64 and no gap of more than two: already canonical.
       std::uint64_t bits = 1, big = 0;

@@ -74,6 +74,7 @@ json action_json(const Cluster<NodeT>& c, const World& before, const Action& a) 
     case ActionKind::partition: j["robot"] = a.robot; break;
     case ActionKind::advance: break;
   }
+  if (a.wide) j["wide"] = true;  // the explorer's representative with a wider Lamport gap (Cluster::step)
   return j;
 }
 
@@ -88,8 +89,9 @@ template <class NodeT>
 Action match_action(const Cluster<NodeT>& c, const World& w, const json& j) {
   const std::string kind = j.at("kind").get<std::string>();
   std::optional<Action> found;
+  const bool wide = j.value("wide", false);
   c.for_each_action(w, [&](const Action& a) {
-    if (found || kind != to_string(a.kind)) return;
+    if (found || kind != to_string(a.kind) || a.wide != wide) return;
     switch (a.kind) {
       case ActionKind::deliver:
       case ActionKind::drop:
@@ -169,6 +171,11 @@ inline std::string world_summary(const World& w) {
 
 template <class NodeT>
 std::string step_text(const Cluster<NodeT>& c, const World& before, const Action& a, const StepEffects& e) {
+  if (a.wide) {
+    Action narrow = a;
+    narrow.wide = false;
+    return step_text(c, before, narrow, e) + " [wide: its new Lamport value lies 2 or more below the next]";
+  }
   const std::size_t n = c.robots();
   switch (a.kind) {
     case ActionKind::deliver: return "robot " + std::to_string(e.message.to) + " receives " + message_text(e.message, n);
@@ -507,7 +514,7 @@ ReplayOutcome run_replay(const json& file) {
     const Action a = match_action(c, w, sj);
     std::uint16_t index = 0, k = 0;
     c.for_each_action(w, [&](const Action& b) {
-      if (b.kind == a.kind && b.robot == a.robot && b.arg == a.arg) index = k;
+      if (b.kind == a.kind && b.robot == a.robot && b.arg == a.arg && b.wide == a.wide) index = k;
       ++k;
     });
     path.steps.push_back(index);

@@ -40,6 +40,10 @@ struct Action {
   ActionKind kind = ActionKind::deliver;
   RobotId robot = kNoRobot;
   std::uint16_t arg = 0;
+  /// The explorer's "wide" variant of a step that starts an attempt just below a Lamport gap of two
+  /// (Cluster::for_each_action): the same step, taken from a representative in which that gap is
+  /// three or more. Concrete runs (the fuzzer) have no such distinction: there it is the same step.
+  bool wide = false;
   /// Protocol steps (deliveries, timers, time passing) are the ones fairness is about; faults and
   /// initiations use up a budget and can never lie on a cycle.
   bool is_protocol_step() const {
