@@ -390,19 +390,25 @@ class Cluster {
 
   /// One step without canonicalisation (apply() = step() + canonicalise()).
   StepStatus step(World& w, const Action& a, StepEffects& eff) const {
-    eff.clear();
-    // Wide: the same step from the representative with the gap above the new value x one wider (every
-    // value above x moved up by one; the renaming maps it back to the parent). Not an attempt start
-    // after all (a test mutant may differ from the prediction): nothing new, the narrow step covers it.
-    const std::uint32_t wide_at = a.wide ? next_attempt_seq(w.node[a.robot]) : 0;
-    if (a.wide) shift_lamport_above(w, wide_at);
-    const StepStatus st = step_plain(w, a, eff);
-    if (a.wide && st == StepStatus::ok && w.node[a.robot].seq != wide_at) return StepStatus::blocked;
-    return st;
+    if (a.wide) [[unlikely]]
+      return step_wide(w, a, eff);
+    return step_plain(w, a, eff);
   }
 
  private:
+  // Wide: the same step from the representative with the gap above the new value x one wider (every
+  // value above x moved up by one; the renaming maps it back to the parent). Not an attempt start
+  // after all (a test mutant may differ from the prediction): nothing new, the narrow step covers it.
+  [[gnu::noinline]] StepStatus step_wide(World& w, const Action& a, StepEffects& eff) const {
+    const std::uint32_t x = next_attempt_seq(w.node[a.robot]);
+    shift_lamport_above(w, x);
+    const StepStatus st = step_plain(w, a, eff);
+    if (st == StepStatus::ok && w.node[a.robot].seq != x) return StepStatus::blocked;
+    return st;
+  }
+
   StepStatus step_plain(World& w, const Action& a, StepEffects& eff) const {
+    eff.clear();
     switch (a.kind) {
       case ActionKind::deliver: {
         const Message m = w.net[a.arg].msg;
@@ -501,14 +507,15 @@ class Cluster {
   struct LamportGaps {
     bool ready = false, big = false;
     std::uint64_t bits = 0;  ///< values below 64
+    [[gnu::noinline]] void gather(const Cluster& c, const World& w) {
+      ready = true;
+      c.for_each_lamport(w, [&](const std::uint32_t& x) {
+        if (x < 64) bits |= std::uint64_t{1} << x;
+        else big = true;
+      });
+    }
     bool present(const Cluster& c, const World& w, std::uint32_t v) {
-      if (!ready) {
-        ready = true;
-        c.for_each_lamport(w, [&](const std::uint32_t& x) {
-          if (x < 64) bits |= std::uint64_t{1} << x;
-          else big = true;
-        });
-      }
+      if (!ready) gather(c, w);
       if (v < 64) return (bits >> v) & 1u;
       if (!big) return false;
       bool found = false;
