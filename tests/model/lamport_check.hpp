@@ -134,6 +134,52 @@ inline Result compare(const Config& cfg, bool wide_steps = true, std::size_t lim
   return r;
 }
 
+// Concrete numbers: every step that starts an attempt with a new value x below the top, by the gap
+// it lands in (the next value above x - 1 is x + 1: gap two; above that: three or more, the case
+// the wide steps stand for).
+struct AttemptGaps {
+  std::size_t concrete = 0, fresh_starts = 0, gap_two = 0, gap_three_or_more = 0;
+};
+inline AttemptGaps attempt_gaps(const Config& cfg, std::size_t limit = 50'000'000) {
+  ClusterSpec sc = make_spec(cfg);
+  sc.lamport_renaming = false;
+  const Cluster<Node> C(sc);
+  absl::flat_hash_set<Key> seen;
+  AttemptGaps g;
+  World nx;
+  StepEffects eff;
+  std::vector<std::uint32_t> vals;
+  bfs(C, limit, seen, [&](const World& w) {
+    vals.clear();
+    for (RobotId r = 0; r < w.robots; ++r)
+      for (std::uint32_t v : {w.node[r].attempt.seq, w.node[r].last_decided.seq, w.node[r].seq, w.durable[r].promised.seq,
+                              w.durable[r].last_decided.seq})
+        vals.push_back(v);
+    for (std::size_t i = 0; i < w.nmsg; ++i) {
+      vals.push_back(w.net[i].msg.attempt.seq);
+      vals.push_back(w.net[i].msg.hint_seq);
+    }
+    C.for_each_action(w, [&](const Action& a) {
+      if (a.kind != ActionKind::initiate && a.kind != ActionKind::timer) return;
+      nx.assign(w);
+      if (C.apply(nx, a, eff) != StepStatus::ok) return;
+      const std::uint32_t x = nx.node[a.robot].seq;
+      bool present = false;
+      std::uint32_t above = UINT32_MAX;
+      for (std::uint32_t v : vals) {
+        present = present || v == x;
+        if (v > x && v < above) above = v;
+      }
+      if (present) return;
+      ++g.fresh_starts;
+      if (above == UINT32_MAX) return;
+      ++(above == x + 1 ? g.gap_two : g.gap_three_or_more);
+    });
+  });
+  g.concrete = seen.size();
+  return g;
+}
+
 inline std::string world_text(const World& w) {
   std::string s;
   char b[200];

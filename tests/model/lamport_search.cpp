@@ -1,7 +1,8 @@
 // Searches bigger configurations than the tests can for a Lamport renaming witness (see
 // lamport_check.hpp). Usage: model_lamport_search [key=value ...], keys robots initiators (bit mask)
 // attempts retries resends drops dups crashes repairs variant (0 hardened, 1 paper-resend, 2
-// paper-rollback) wide (0: without the wide steps) limit.
+// paper-rollback) wide (0: without the wide steps) limit, gaps (1: instead, count the concrete
+// attempt starts below the top by the gap they land in).
 // Exit 0: exact; 1: a renamed concrete state is missing or a renamed state is extra; 2: bad arguments.
 #include <chrono>
 #include <cstdio>
@@ -15,7 +16,7 @@ using namespace roleswap::model;
 
 int main(int argc, char** argv) {
   lamport_check::Config cfg;
-  bool wide = true;
+  bool wide = true, gaps = false;
   std::size_t limit = 50'000'000;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
     else if (k == "crashes") cfg.crashes = iv;
     else if (k == "repairs") cfg.repairs = iv;
     else if (k == "wide") wide = v != 0;
+    else if (k == "gaps") gaps = v != 0;
     else if (k == "variant" && v <= 2) cfg.variant = static_cast<roleswap::Variant>(v);
     else if (k == "limit") limit = v;
     else {
@@ -50,6 +52,12 @@ int main(int argc, char** argv) {
     }
   }
   const std::clock_t t0 = std::clock();
+  if (gaps) {
+    const lamport_check::AttemptGaps g = lamport_check::attempt_gaps(cfg, limit);
+    std::printf("%s: concrete %zu, attempt starts with a new value %zu, below the top into a gap of two %zu, of three or more %zu\n",
+                cfg.text().c_str(), g.concrete, g.fresh_starts, g.gap_two, g.gap_three_or_more);
+    return 0;
+  }
   lamport_check::Result r;
   try {
     r = lamport_check::compare(cfg, wide, limit);

@@ -74,6 +74,11 @@ TEST(LamportRenaming, HardenedThreeRobots) {
 TEST(LamportRenaming, PaperCountersWideStepsOverApproximate) {
   expect_covers(paper2(), 124493, 124493, 0, /*wide=*/false);
   expect_covers(paper2(), 139025, 124493, 14532, /*wide=*/true);
+  // Concretely, every attempt started below the top lands in a gap of exactly two.
+  const lamport_check::AttemptGaps g = lamport_check::attempt_gaps(paper2());
+  EXPECT_EQ(g.fresh_starts, 496u);
+  EXPECT_EQ(g.gap_two, 30u);
+  EXPECT_EQ(g.gap_three_or_more, 0u);
 }
 
 // A hand-made state: robot 1 holds attempt 2 (its attempt 1 forgotten by everyone), robot 0 has
