@@ -79,7 +79,8 @@ struct ClusterSpec {
   /// concrete numbers (tests/model): without it retry and repair loops are infinite chains.
   bool lamport_renaming = true;
   /// Explore the wide variant of a step that starts an attempt below a Lamport gap of two (see
-  /// for_each_action). Off only to show, in tests/model, what the renaming misses without it.
+  /// for_each_action): what makes the renaming provably sound. Off only in tests/model, which
+  /// compare the renamed space with and without them against the concrete one.
   bool lamport_wide_steps = true;
 };
 
@@ -1031,7 +1032,8 @@ class Cluster {
 
   // Lamport numbers matter only through their order, equality and "+1": renaming them by an
   // order-preserving map that keeps 0 and shrinks every gap of two or more to exactly two preserves
-  // every comparison the code makes now and after one increment (one step adds at most one).
+  // every comparison a step makes. What it loses, whether a gap of two was two or more, matters only
+  // to a step that creates a value inside it: for_each_action lists that step's wide variant too.
   bool rename_lamport(World& w) const {
     if (!spec_.lamport_renaming) return false;
     {
