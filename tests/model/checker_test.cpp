@@ -148,8 +148,9 @@ TEST(ModelModes, ExactDfsAndFingerprintsAgree) {
   EXPECT_EQ(a.states, d.states);
   EXPECT_EQ(a.transitions, d.transitions);
   EXPECT_EQ(a.states, e.states);
-  // Depth-first keeps only its path (about 20 states deep here), breadth-first a whole level.
-  EXPECT_LT(d.peak_frontier, 64u * 1024u);
+  // Depth-first keeps only its path (about 20 states deep here, each with its record and decoded
+  // state), breadth-first a whole level.
+  EXPECT_LT(d.peak_frontier, 512u * 1024u);
   EXPECT_GE(a.peak_frontier, 1u << 20);
   EXPECT_EQ(b.collision_probability, 0.0);
   EXPECT_EQ(verdict_of(e, Property::determinism), Verdict::holds);

@@ -781,8 +781,7 @@ class Checker {
     };
     // DFS: a stack of the states on the current path, each with its record and the index of the next
     // step to try. A state's successors are computed one at a time and the first new one is entered,
-    // so memory is the path (its depth times a record), not every unexplored successor; a state is
-    // decoded again when the search returns to it.
+    // so memory is the path (its depth times a record), not every unexplored successor.
     struct Frame {
       std::uint32_t id, depth;
       std::uint16_t cursor;
@@ -796,29 +795,42 @@ class Checker {
       path_bytes = root;
     }
     typename Cluster<NodeT>::Delta delta;
-    std::uint32_t decoded = UINT32_MAX;
+    // The decoded state and its component hashes, kept per level of the path (the first
+    // kDecodedLevels), so that returning to a state does not decode it again; deeper levels share one.
+    struct Decoded {
+      World w;
+      typename Cluster<NodeT>::RecordHashes h;
+      std::uint32_t id = UINT32_MAX;
+    };
+    constexpr std::size_t kDecodedLevels = 1024;
+    std::vector<std::unique_ptr<Decoded>> levels;
+    Decoded deep;
     while (lifo && !stopped && !path.empty()) {
       Frame& f = path.back();
       const std::uint8_t* prec = path_bytes.data() + f.at;
-      if (decoded != f.id) {
-        c_.decode(prec, w);
-        c_.hash_record(prec, hashes_);
-        decoded = f.id;
+      const std::size_t level = path.size() - 1;
+      if (level < kDecodedLevels && levels.size() <= level) levels.push_back(std::make_unique<Decoded>());
+      Decoded& dc = level < kDecodedLevels ? *levels[level] : deep;
+      if (dc.id != f.id) {
+        c_.decode(prec, dc.w);
+        c_.hash_record(prec, dc.h);
+        dc.id = f.id;
       }
+      const World& here = dc.w;
       if (f.depth > res_.depth) res_.depth = f.depth;
       bool entered = false;
       std::uint32_t child_id = 0;
       std::size_t child_len = 0;
       std::uint16_t k = 0;
-      c_.for_each_action(w, [&](const Action& a) {
+      c_.for_each_action(here, [&](const Action& a) {
         const std::uint16_t index = k++;
         if (entered || index < f.cursor) return;
         f.cursor = static_cast<std::uint16_t>(index + 1);
-        next_.assign(w);
+        next_.assign(here);
         std::size_t len = 0;
         bool built = false;
         std::uint64_t fp = 0;
-        if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, delta, child.data(), len, built, fp) == StepStatus::blocked) {
+        if (c_.apply_fingerprinted(here, dc.h, next_, a, eff_, delta, child.data(), len, built, fp) == StepStatus::blocked) {
           ++res_.blocked;
           if (a.is_protocol_step()) ++f.blocked_protocol;
           return;
@@ -827,12 +839,12 @@ class Checker {
         Successor sc{};
         sc.action = a;
         sc.index = index;
-        summarise(sc, w, graph);
+        summarise(sc, here, graph);
         if (!built && (exact || opt_.check_determinism)) {
           c_.assemble(prec, delta, child.data());
           built = true;
         }
-        if (opt_.check_determinism) check_determinism_fast(w, prec, a, f.id, index, child.data(), len, fp);
+        if (opt_.check_determinism) check_determinism_fast(here, prec, a, f.id, index, child.data(), len, fp);
         ++res_.transitions;
         ++lookups;
         const auto [sid, inserted] = visited.insert(child.data(), len, fp, static_cast<std::uint32_t>(states));
@@ -853,9 +865,11 @@ class Checker {
         if (next.depth >= Q::kMaxDepth) res_.depth_saturated = true;
         path_bytes.insert(path_bytes.end(), child.data(), child.data() + child_len);
         path.push_back(next);
-        if ((states & 0xFFF) == 0) sample(path_bytes.capacity() + path.capacity() * sizeof(Frame), path.size(), next.depth);
+        if ((states & 0xFFF) == 0)
+          sample(path_bytes.capacity() + path.capacity() * sizeof(Frame) + levels.size() * sizeof(Decoded), path.size(),
+                 next.depth);
       } else {
-        if (f.protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock))
+        if (f.protocol_steps == 0 && busy_mask(here) != 0 && !violated(Property::deadlock))
           report(Property::deadlock, path_to(f.id),
                  f.blocked_protocol ? "every protocol step waits on a full link (raise --channel-capacity)"
                                     : "a robot is busy and no delivery or timer can happen");
