@@ -649,8 +649,24 @@ class Checker {
     std::uint64_t states = 1;
     if (keep_parents_) parents_.push_back({0, 0});
     if (graph) busy_.push_back(liveness_mask(w0));
-    std::vector<std::uint8_t> root(buf_.data(), buf_.data() + len0);
-    if (!lifo) push(0, 0, buf_.data(), len0);
+    // DFS: a stack of the states on the current path, each with its record and the index of the next
+    // step to try. A state's successors are computed one at a time and the first new one is entered,
+    // so memory is the path (its depth times a record), not every unexplored successor. A frame's
+    // depth is its index on the path.
+    struct Frame {
+      std::uint32_t id;
+      std::uint16_t cursor;
+      std::uint32_t protocol_steps, blocked_protocol;
+      std::size_t at;  ///< where its record starts in path_bytes
+    };
+    std::vector<Frame> path;
+    std::vector<std::uint8_t> path_bytes;
+    if (lifo) {
+      path.push_back({0, 0, 0, 0, 0});
+      path_bytes.assign(buf_.data(), buf_.data() + len0);
+    } else {
+      push(0, 0, buf_.data(), len0);
+    }
     if (!exclusive_roles(c_.team(), w0)) report(Property::S1, Path{});
     if (!valid_when_quiet(c_, w0)) report(Property::S2, Path{});
 
@@ -779,21 +795,7 @@ class Checker {
         sample(queue.memory_bytes(), queue.size(), bt.depth);
       check_bounds();
     };
-    // DFS: a stack of the states on the current path, each with its record and the index of the next
-    // step to try. A state's successors are computed one at a time and the first new one is entered,
-    // so memory is the path (its depth times a record), not every unexplored successor.
-    struct Frame {
-      std::uint32_t id, depth;
-      std::uint16_t cursor;
-      std::uint32_t protocol_steps, blocked_protocol;
-      std::size_t at, len;
-    };
-    std::vector<Frame> path;
-    std::vector<std::uint8_t> path_bytes, child(maxlen + 16);
-    if (lifo) {
-      path.push_back({0, 0, 0, 0, 0, 0, len0});
-      path_bytes = root;
-    }
+    std::vector<std::uint8_t> child(lifo ? maxlen + 16 : 0);
     typename Cluster<NodeT>::Delta delta;
     // The decoded state and its component hashes, kept per level of the path (the first
     // kDecodedLevels), so that returning to a state does not decode it again; deeper levels share one.
@@ -817,7 +819,7 @@ class Checker {
         dc.id = f.id;
       }
       const World& here = dc.w;
-      if (f.depth > res_.depth) res_.depth = f.depth;
+      if (level > res_.depth) res_.depth = level;
       bool entered = false;
       std::uint32_t child_id = 0;
       std::size_t child_len = 0;
@@ -861,13 +863,11 @@ class Checker {
         check_successor(sc, f.id, inserted);
       });
       if (entered) {
-        const Frame next{child_id, std::min(f.depth + 1, Q::kMaxDepth), 0, 0, 0, path_bytes.size(), child_len};
-        if (next.depth >= Q::kMaxDepth) res_.depth_saturated = true;
+        path.push_back({child_id, 0, 0, 0, path_bytes.size()});
         path_bytes.insert(path_bytes.end(), child.data(), child.data() + child_len);
-        path.push_back(next);
         if ((states & 0xFFF) == 0)
           sample(path_bytes.capacity() + path.capacity() * sizeof(Frame) + levels.size() * sizeof(Decoded), path.size(),
-                 next.depth);
+                 static_cast<std::uint32_t>(path.size() - 1));
       } else {
         if (f.protocol_steps == 0 && busy_mask(here) != 0 && !violated(Property::deadlock))
           report(Property::deadlock, path_to(f.id),

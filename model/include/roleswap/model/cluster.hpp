@@ -1039,21 +1039,10 @@ class Cluster {
     {
       // Fast path: every value below 64 and no gap of more than two: already canonical.
       std::uint64_t bits = 1, big = 0;
-      auto see = [&](std::uint32_t v) {
+      for_each_lamport(w, [&](std::uint32_t v) {
         big |= v >> 6;
         bits |= std::uint64_t{1} << (v & 63);
-      };
-      for (RobotId r = 0; r < n_; ++r) {
-        see(w.node[r].attempt.seq);
-        see(w.node[r].last_decided.seq);
-        see(w.node[r].seq);
-        see(w.durable[r].promised.seq);
-        see(w.durable[r].last_decided.seq);
-      }
-      for (std::size_t i = 0; i < w.nmsg; ++i) {
-        see(w.net[i].msg.attempt.seq);
-        see(w.net[i].msg.hint_seq);
-      }
+      });
       if (big == 0) {
         const int top = 63 - __builtin_clzll(bits);
         const std::uint64_t below = top >= 63 ? ~0ull : (std::uint64_t{1} << (top + 1)) - 1;
@@ -1061,20 +1050,10 @@ class Cluster {
         if ((holes & (holes >> 1)) == 0) return false;  // no two missing values in a row
       }
     }
-    std::uint32_t vals[4 * kMaxRobots + 4 * kMaxRobots + 2 * kMaxInFlight + 1];
+    std::uint32_t vals[5 * kMaxRobots + 2 * kMaxInFlight + 1];
     std::size_t nv = 0;
     vals[nv++] = 0;
-    for (RobotId r = 0; r < n_; ++r) {
-      vals[nv++] = w.node[r].attempt.seq;
-      vals[nv++] = w.node[r].last_decided.seq;
-      vals[nv++] = w.node[r].seq;
-      vals[nv++] = w.durable[r].promised.seq;
-      vals[nv++] = w.durable[r].last_decided.seq;
-    }
-    for (std::size_t i = 0; i < w.nmsg; ++i) {
-      vals[nv++] = w.net[i].msg.attempt.seq;
-      vals[nv++] = w.net[i].msg.hint_seq;
-    }
+    for_each_lamport(w, [&](std::uint32_t v) { vals[nv++] = v; });
     std::sort(vals, vals + nv);
     nv = static_cast<std::size_t>(std::unique(vals, vals + nv) - vals);
     // Fast path: already canonical (every gap 1 or 2 from 0).
@@ -1084,21 +1063,9 @@ class Cluster {
     std::uint32_t mapped[sizeof(vals) / sizeof(vals[0])];
     mapped[0] = 0;
     for (std::size_t k = 1; k < nv; ++k) mapped[k] = mapped[k - 1] + std::min<std::uint32_t>(vals[k] - vals[k - 1], 2);
-    auto map = [&](std::uint32_t& v) {
-      const std::size_t k = static_cast<std::size_t>(std::lower_bound(vals, vals + nv, v) - vals);
-      v = mapped[k];
-    };
-    for (RobotId r = 0; r < n_; ++r) {
-      map(w.node[r].attempt.seq);
-      map(w.node[r].last_decided.seq);
-      map(w.node[r].seq);
-      map(w.durable[r].promised.seq);
-      map(w.durable[r].last_decided.seq);
-    }
-    for (std::size_t i = 0; i < w.nmsg; ++i) {
-      map(w.net[i].msg.attempt.seq);
-      map(w.net[i].msg.hint_seq);
-    }
+    for_each_lamport(w, [&](std::uint32_t& v) {
+      v = mapped[static_cast<std::size_t>(std::lower_bound(vals, vals + nv, v) - vals)];
+    });
     return true;
   }
 
