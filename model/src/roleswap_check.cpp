@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
   int robots = 4, roles = 0, attempts = 1, drops = 0, dups = 0, crashes = 0, partitions = 0, capacity = 4;
   int max_delay = 1, drift = 0;
   long long quantum_us = 50'000;
-  bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false;
+  bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false, no_step_cache = false;
   bool no_repair = false, stop_at_first = false, compact = false;
   int resends = -1, retries = -1, repairs = 0;
   std::string proposals = "all";
@@ -107,6 +107,7 @@ int main(int argc, char** argv) {
   app.add_flag("--exact", exact, "store whole states instead of fingerprints");
   app.add_flag("--no-liveness", no_liveness, "skip L1/L2 (saves the graph's memory)");
   app.add_flag("--check-determinism", determinism, "re-execute every transition and compare");
+  app.add_flag("--no-step-cache", no_step_cache, "run the node code for every delivery and timer (no cache of local steps; same result, slower)");
   app.add_option("--seed", seed, "seed of --search random")->capture_default_str();
   app.add_option("--walks", walks, "random walks")->capture_default_str();
   app.add_option("--walk-length", walk_length, "steps per random walk")->capture_default_str();
@@ -251,6 +252,7 @@ int main(int argc, char** argv) {
     opt.progress = progress;
     opt.stop_at_first = stop_at_first;
     opt.compact = compact;
+    opt.step_cache = !no_step_cache;
     if (compact && exact) throw std::invalid_argument("--compact and --exact exclude each other");
     const std::string err = check_spec(spec);
     if (!err.empty()) throw std::invalid_argument(err);
@@ -309,6 +311,8 @@ int main(int argc, char** argv) {
   report["compact"] = opt.compact;
   report["stop_at_first"] = opt.stop_at_first;
   report["peak_frontier_bytes"] = res.peak_frontier;
+  report["cached_steps"] = res.cached_steps;
+  report["step_cache_misses"] = res.step_cache_misses;
   if (res.trace_rebuild_states) {
     report["trace_rebuild_states"] = res.trace_rebuild_states;
     report["trace_rebuild_seconds"] = res.trace_rebuild_seconds;

@@ -218,6 +218,52 @@ TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
   }
 }
 
+TEST(ModelModes, StepCacheAgreesWithFullPath) {
+  // The cache of local steps (Cluster::apply_cached) must give the same search as running the node
+  // code on every step: same states, transitions, blocked steps, depth, verdicts and shortest traces.
+  struct Case {
+    Variant v;
+    std::uint8_t drops, dups, crashes, partitions;
+    bool fifo, liveness;
+    std::uint32_t initiators;
+  };
+  for (const Case& k : {Case{Variant::hardened, 1, 1, 0, 0, false, true, 1}, Case{Variant::hardened, 0, 0, 1, 0, false, false, 3},
+                        Case{Variant::paper_resend, 1, 0, 0, 0, false, true, 3}, Case{Variant::paper_rollback, 0, 1, 0, 1, false, false, 1},
+                        Case{Variant::hardened, 1, 0, 0, 0, true, false, 1}, Case{Variant::paper_rollback, 1, 1, 0, 0, true, true, 1}}) {
+    ClusterSpec s = small(k.v, k.v == Variant::hardened && k.crashes ? 2 : 3, k.initiators);
+    s.bounds.drops = k.drops;
+    s.bounds.dups = k.dups;
+    s.bounds.crashes = k.crashes;
+    s.bounds.partitions = k.partitions;
+    s.bounds.fifo = k.fifo;
+    s.bounds.channel_capacity = 2;  // some steps wait on a full link: the cache must block them too
+    SearchOptions cached;
+    cached.liveness = k.liveness;
+    cached.max_states = 400'000;
+    SearchOptions full = cached;
+    full.step_cache = false;
+    const auto a = check(s, cached), b = check(s, full);
+    const std::string what = std::string(to_string(k.v)) + (k.fifo ? " fifo" : "");
+    EXPECT_GT(a.cached_steps, a.transitions / 2) << what;
+    EXPECT_EQ(b.cached_steps, 0u) << what;
+    EXPECT_EQ(a.states, b.states) << what;
+    EXPECT_EQ(a.transitions, b.transitions) << what;
+    EXPECT_EQ(a.blocked, b.blocked) << what;
+    EXPECT_GT(a.blocked, 0u) << what;
+    EXPECT_EQ(a.depth, b.depth) << what;
+    EXPECT_EQ(a.edges, b.edges) << what;
+    for (const PropertyOutcome& o : a.properties) {
+      const PropertyOutcome* other = b.find(o.property);
+      ASSERT_TRUE(other);
+      EXPECT_EQ(o.verdict, other->verdict) << what << " " << to_string(o.property);
+      EXPECT_EQ(o.witness.has_value(), other->witness.has_value()) << what << " " << to_string(o.property);
+      if (o.witness && other->witness) {
+        EXPECT_EQ(o.witness->steps, other->witness->steps) << what << " " << to_string(o.property);
+      }
+    }
+  }
+}
+
 TEST(ModelModes, CompactionKeepsCountsVerdictsAndTraces) {
   for (Variant v : {Variant::hardened, Variant::paper_resend, Variant::paper_rollback}) {
     ClusterSpec s = small(v, 3);

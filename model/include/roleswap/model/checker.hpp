@@ -66,6 +66,9 @@ struct SearchOptions {
   /// a violation's trace is rebuilt by a second search that logs parents and stops once it has met
   /// every violation the first one found (the search order is deterministic, so it meets the same ones).
   bool compact = false;
+  /// Serve deliveries and timers from the cache of local steps where the cluster allows it
+  /// (Cluster::apply_cached). Off only to compare the two paths (tests/model).
+  bool step_cache = true;
 };
 
 /// A path from the initial state as action indices (the n-th enabled action, in for_each_action
@@ -103,6 +106,8 @@ struct SearchResult {
   std::uint64_t peak_memory_bytes = 0;  ///< process peak RSS
   double collision_probability = 0;  ///< chance that a fingerprint collision hid a state (0 in exact mode)
   std::uint64_t edges = 0;
+  std::uint64_t cached_steps = 0;       ///< transitions served by the cache of local steps
+  std::uint64_t step_cache_misses = 0;  ///< ... that ran the node code to fill it
   std::vector<PropertyOutcome> properties;
   std::string stop_reason;
 
@@ -362,6 +367,7 @@ class Checker {
     cpu_start_ = detail::cpu_now();
     init_outcomes();
     compact_ = opt_.compact && !opt_.exact && opt_.search != SearchKind::random;
+    use_cache_ = opt_.step_cache && c_.caches_steps();
     const bool graph = opt_.liveness && !compact_ && opt_.search != SearchKind::random && !c_.spec().symmetry;
     if (opt_.search == SearchKind::random) {
       random_walks();
@@ -426,6 +432,9 @@ class Checker {
       if (cfg.pinned_robot[role] == kNoRobot) roles_to_move_ |= 1u << role;
     for (RobotId r = 0; r < cfg.robots; ++r)
       if (cfg.initial[r] != kNoRole) initial_holder_[cfg.initial[r]] = r;
+    initial_roles_.fill(0);
+    for (RoleId role = 0; role < 32; ++role)
+      if (initial_holder_[role] < kMaxRobots) initial_roles_[initial_holder_[role]] |= 1u << role;
   }
   PropertyOutcome& outcome(Property p) {
     for (auto& o : res_.properties)
@@ -540,6 +549,7 @@ class Checker {
     std::uint32_t roles_moved;
     std::uint32_t label;  ///< graph: the fairness label of a protocol step
     bool stale_acted, commit, exclusive, valid_quiet;
+    std::uint8_t emitted;  ///< messages the step sent (--check-determinism compares them)
   };
 
   // What check_successor() needs of the step just taken from w (next_, eff_).
@@ -554,6 +564,66 @@ class Checker {
     sc.valid_quiet = valid_when_quiet(c_, next_);
     sc.busy = graph ? liveness_mask(next_) : 0;
     sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
+    sc.emitted = static_cast<std::uint8_t>(eff_.out.messages.size());
+  }
+
+  // What check_successor() needs of a step the cache served: from the parent's facts and the robot's.
+  void summarise_cached(Successor& sc, const World& w, const typename Cluster<NodeT>::LocalStep& e,
+                        std::uint8_t nmsg, bool graph) const {
+    sc.stale_acted = e.stale_acted;
+    sc.commit = e.commit;
+    sc.roles_moved = e.roles_taken & ~initial_roles_[sc.action.robot];
+    const RobotId r = sc.action.robot;
+    const RobotFacts f = facts_of(e.after);
+    if (f.role == facts_.holdings[r] && nmsg != 0 && !graph) {
+      // The roles held are the parent's (so is S1's verdict), and a message in flight: not quiet.
+      sc.exclusive = exclusive_;
+      sc.valid_quiet = true;
+      sc.busy = 0;
+    } else {
+      TeamFacts t = facts_;
+      t.set(r, f);
+      t.nmsg = nmsg;
+      sc.exclusive = exclusive_roles(c_.team(), t);
+      sc.valid_quiet = valid_when_quiet(c_.team(), t);
+      sc.busy = graph ? liveness_mask(t) : 0;
+    }
+    sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
+    sc.emitted = e.nfresh;
+  }
+
+  // Before expanding w: what cached steps need of it (see Cluster::apply_cached).
+  void prepare_expansion(const World& w) {
+    if (!use_cache_) return;
+    c_.parent_values(w, values_);
+    facts_ = facts_of(w);
+    exclusive_ = exclusive_roles(c_.team(), facts_);
+  }
+
+  // One successor of w (record prec, hashes h): from the cache of local steps where it can serve the
+  // step, else the full path (apply_fingerprinted). Fills the fingerprint, the record (`built`) or the
+  // delta, and the summary.
+  StepStatus successor(const World& w, const std::uint8_t* prec, const typename Cluster<NodeT>::RecordHashes& h,
+                       typename Cluster<NodeT>::Delta& d, std::uint8_t* out, std::size_t& len, bool& built,
+                       std::uint64_t& fp, Successor& sc, bool graph) {
+    const Action& a = sc.action;
+    if (use_cache_) {
+      const typename Cluster<NodeT>::LocalStep* e = nullptr;
+      switch (c_.apply_cached(w, prec, h, values_, a, cache_, d, len, fp, e)) {
+        case Cluster<NodeT>::Cached::blocked: return StepStatus::blocked;
+        case Cluster<NodeT>::Cached::ok:
+          built = false;
+          ++res_.cached_steps;
+          summarise_cached(sc, w, *e, d.nmsg, graph);
+          return StepStatus::ok;
+        case Cluster<NodeT>::Cached::full_path: break;
+      }
+    }
+    next_.assign(w);
+    if (c_.apply_fingerprinted(w, h, next_, a, eff_, d, out, len, built, fp) == StepStatus::blocked)
+      return StepStatus::blocked;
+    summarise(sc, w, graph);
+    return StepStatus::ok;
   }
 
   bool safety_violated() {
@@ -581,13 +651,14 @@ class Checker {
   // --check-determinism on the fast path: the step again gives the same record, and the reference path
   // (apply + encode) gives it too (which also checks the explorer's incremental encoding).
   void check_determinism_fast(const World& w, const std::uint8_t* prec, const Action& a, std::uint32_t id,
-                              std::uint16_t index, const std::uint8_t* rec, std::size_t len, std::uint64_t fp) {
+                              std::uint16_t index, const std::uint8_t* rec, std::size_t len, std::uint64_t fp,
+                              std::size_t emitted) {
     World again;
     again.assign(w);
     StepEffects eff2;
     std::size_t len2 = 0;
     c_.apply_encoded(w, prec, again, a, eff2, buf2_.data(), len2);
-    bool same = len2 == len && std::memcmp(buf2_.data(), rec, len) == 0 && eff2.out.messages.size() == eff_.out.messages.size();
+    bool same = len2 == len && std::memcmp(buf2_.data(), rec, len) == 0 && eff2.out.messages.size() == emitted;
     World ref;
     ref.assign(w);
     StepEffects eff3;
@@ -685,11 +756,11 @@ class Checker {
       bt.blocked = 0;
       bt.prec.assign(prec, prec + prec_len);  // kept: the records of new successors are built from it later
       c_.hash_record(prec, hashes_);
+      prepare_expansion(w);
       std::uint16_t k = 0;
       std::size_t protocol_steps = 0, blocked_protocol = 0;
       c_.for_each_action(w, [&](const Action& a) {
         const std::uint16_t index = k++;
-        next_.assign(w);
         if (bt.arena.size() < bt.used + maxlen) bt.arena.resize(2 * bt.arena.size() + maxlen);
         if (bt.deltas.size() <= bt.succs.size()) bt.deltas.resize(2 * bt.deltas.size() + 16);
         std::size_t len = 0;
@@ -697,24 +768,23 @@ class Checker {
         std::uint64_t fp = 0;
         std::uint8_t* out = bt.arena.data() + bt.used;
         auto& delta = bt.deltas[bt.succs.size()];
-        if (c_.apply_fingerprinted(w, hashes_, next_, a, eff_, delta, out, len, built, fp) == StepStatus::blocked) {
+        Successor sc{};
+        sc.action = a;
+        sc.index = index;
+        if (successor(w, prec, hashes_, delta, out, len, built, fp, sc, graph) == StepStatus::blocked) {
           ++bt.blocked;
           if (a.is_protocol_step()) ++blocked_protocol;
           return;
         }
         if (a.is_protocol_step()) ++protocol_steps;
-        Successor sc{};
-        sc.action = a;
-        sc.index = index;
         sc.off = static_cast<std::uint32_t>(bt.used);
         sc.len = static_cast<std::uint32_t>(len);
         sc.built = built;
         sc.fp = fp;
         visited.prefetch(sc.fp);
-        summarise(sc, w, graph);
         if (opt_.check_determinism) {
           if (!built) c_.assemble(prec, delta, out);
-          check_determinism_fast(w, prec, a, bt.id, index, out, len, fp);
+          check_determinism_fast(w, prec, a, bt.id, index, out, len, fp, sc.emitted);
         }
         if (built) bt.used += len;
         bt.succs.push_back(sc);
@@ -814,11 +884,12 @@ class Checker {
       if (level < kDecodedLevels && levels.size() <= level) levels.push_back(std::make_unique<Decoded>());
       Decoded& dc = level < kDecodedLevels ? *levels[level] : deep;
       if (dc.id != f.id) {
-        c_.decode(prec, dc.w);
+        c_.decode(prec, dc.w, decoded_);
         c_.hash_record(prec, dc.h);
         dc.id = f.id;
       }
       const World& here = dc.w;
+      prepare_expansion(here);
       if (level > res_.depth) res_.depth = level;
       bool entered = false;
       std::uint32_t child_id = 0;
@@ -828,25 +899,23 @@ class Checker {
         const std::uint16_t index = k++;
         if (entered || index < f.cursor) return;
         f.cursor = static_cast<std::uint16_t>(index + 1);
-        next_.assign(here);
         std::size_t len = 0;
         bool built = false;
         std::uint64_t fp = 0;
-        if (c_.apply_fingerprinted(here, dc.h, next_, a, eff_, delta, child.data(), len, built, fp) == StepStatus::blocked) {
+        Successor sc{};
+        sc.action = a;
+        sc.index = index;
+        if (successor(here, prec, dc.h, delta, child.data(), len, built, fp, sc, graph) == StepStatus::blocked) {
           ++res_.blocked;
           if (a.is_protocol_step()) ++f.blocked_protocol;
           return;
         }
         if (a.is_protocol_step()) ++f.protocol_steps;
-        Successor sc{};
-        sc.action = a;
-        sc.index = index;
-        summarise(sc, here, graph);
         if (!built && (exact || opt_.check_determinism)) {
           c_.assemble(prec, delta, child.data());
           built = true;
         }
-        if (opt_.check_determinism) check_determinism_fast(here, prec, a, f.id, index, child.data(), len, fp);
+        if (opt_.check_determinism) check_determinism_fast(here, prec, a, f.id, index, child.data(), len, fp, sc.emitted);
         ++res_.transitions;
         ++lookups;
         const auto [sid, inserted] = visited.insert(child.data(), len, fp, static_cast<std::uint32_t>(states));
@@ -893,7 +962,7 @@ class Checker {
       building->depth = head >> Q::kLengthBits;
       std::memcpy(&building->id, rec + 4, 4);
       const std::uint8_t* prec = rec + kHead;
-      c_.decode(prec, w);
+      c_.decode(prec, w, decoded_);
       build(*building, prec, total - kHead);
       if (!pipelined) {
         flush(*building);
@@ -907,6 +976,7 @@ class Checker {
     }
     res_.complete = !stopped;
     res_.states = states;
+    res_.step_cache_misses = cache_.misses;
     res_.visited_bytes = static_cast<double>(visited.memory_bytes());
     if (mode != detail::Visited::Mode::exact) {
       // TLC's estimate: each lookup that found a "visited" state could have met a different state with
@@ -1244,6 +1314,14 @@ class Checker {
   std::vector<std::uint8_t> on_stack_, in_;
   std::vector<std::uint8_t> buf_, buf2_;
   typename Cluster<NodeT>::RecordHashes hashes_;          ///< of the state being expanded
+  // The cache of local steps, and what it needs of the state being expanded.
+  bool use_cache_ = false;
+  typename Cluster<NodeT>::StepCache cache_;
+  typename Cluster<NodeT>::ParentValues values_;
+  TeamFacts facts_;
+  bool exclusive_ = true;  ///< S1 on the state being expanded
+  typename Cluster<NodeT>::DecodeCache decoded_;  ///< decoded node and message records
+  std::array<std::uint32_t, kMaxRobots> initial_roles_{};  ///< roles (below 32) each robot holds at start
   World next_;
   StepEffects eff_;
   Path* walk_ = nullptr;

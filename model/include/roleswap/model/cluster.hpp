@@ -389,6 +389,138 @@ class Cluster {
     return assemble_delta(parent_rec, d, out);
   }
 
+  // ---- cached steps -------------------------------------------------------------------------------
+  // A delivery or a timer runs one robot's code, and what that code does is a function of the robot's
+  // record (and durable record) and the message's record alone. The explorer meets the same pair again
+  // and again in different states, so it keeps what the step did (LocalStep) in a cache and builds the
+  // successor's delta and fingerprint from it without copying the World or running the node. The rest
+  // of the state only decides whether the Lamport renaming or the network's merge rule would change
+  // anything; either sends the step down the full path (apply_fingerprinted), as does anything the
+  // cache cannot hold. --check-determinism compares every cached successor with the full path's.
+
+  /// What a cached step needs of its parent beyond the record's hashes.
+  struct ParentValues {
+    std::uint64_t node[kMaxRobots];   ///< value_bits of each robot's node and durable records
+    std::uint64_t msg[kMaxInFlight];  ///< ... of each in-flight message
+    bool big = false;                 ///< a Lamport value of 64 or more: no cached steps from here
+    std::uint8_t load[kMaxRobots * kMaxRobots];  ///< messages (copies counted) per link, from * robots + to
+  };
+  void parent_values(const World& w, ParentValues& pv) const {
+    pv.big = false;
+    for (RobotId r = 0; r < n_; ++r)
+      pv.node[r] = value_bits(w.node[r], [](const NodeState& s, auto&& f) { node_lamport(s, f); }, pv.big) |
+                   value_bits(w.durable[r], [](const Durable& d, auto&& f) { durable_lamport(d, f); }, pv.big);
+    std::memset(pv.load, 0, std::size_t{n_} * n_);
+    for (std::size_t i = 0; i < w.nmsg; ++i) {
+      const Message& m = w.net[i].msg;
+      pv.msg[i] = value_bits(m, [](const Message& x, auto&& f) { message_lamport(x, f); }, pv.big);
+      pv.load[m.from * n_ + m.to] = static_cast<std::uint8_t>(pv.load[m.from * n_ + m.to] + w.net[i].count);
+    }
+  }
+
+  /// One robot's step as the cache keeps it: its records after the step (before any renaming), the
+  /// messages it sent and what the properties read of it.
+  struct LocalStep {
+    static constexpr std::size_t kKeyWords = 1 + kMaxNodeWords + kMaxDurableWords + kMaxMsgWords, kFresh = 6;
+    std::uint64_t key[kKeyWords];  ///< kind, robot, durable records present; node, durable, message records
+    bool used = false;
+    bool cacheable = false;  ///< false: the step is taken on the full path every time
+    std::uint64_t node[kMaxNodeWords], durable[kMaxDurableWords];
+    std::uint64_t node_hash = 0, durable_hash = 0;
+    std::uint64_t values = 0;  ///< value_bits of the new records and messages
+    std::uint8_t nfresh = 0;
+    std::uint64_t fresh[kFresh][kMaxMsgWords];  ///< the messages sent, in the order sent
+    NodeState after{};         ///< the robot after the step (its facts for the properties)
+    bool stale_acted = false, commit = false;
+    std::uint32_t roles_taken = 0;  ///< role_taken events (roles below 32)
+  };
+  /// A direct-mapped cache of LocalSteps (a hit compares the whole key).
+  class StepCache {
+   public:
+    explicit StepCache(std::size_t slots_log2 = 14) : slots_(std::size_t{1} << slots_log2) {}
+    LocalStep& slot(std::uint64_t hash) { return slots_[hash >> (64 - log2())]; }
+    std::uint64_t hits = 0, misses = 0;
+   private:
+    unsigned log2() const { return static_cast<unsigned>(__builtin_ctzll(slots_.size())); }
+    std::vector<LocalStep> slots_;
+  };
+  /// Whether apply_cached can serve steps of this cluster (the delta path, untimed, renamed numbers,
+  /// re-sends absorbed; symmetry and ordered timers already exclude the delta path).
+  bool caches_steps() const {
+    return delta_ok_ && spec_.bounds.timing == TimingModel::async && spec_.lamport_renaming &&
+           spec_.bounds.absorb_resends;
+  }
+  enum class Cached : std::uint8_t { ok, blocked, full_path };
+
+  /// apply_fingerprinted() for a delivery or a timer from the cache: the successor's delta (`d`, record
+  /// length `len`) and fingerprint, or blocked, or full_path when the step must take the full path.
+  /// `step` is the cached step (for its effects) on ok.
+  Cached apply_cached(const World& parent, const std::uint8_t* prec, const RecordHashes& ph, const ParentValues& pv,
+                      const Action& a, StepCache& cache, Delta& d, std::size_t& len, std::uint64_t& fp,
+                      const LocalStep*& step) const {
+    if (a.wide || (a.kind != ActionKind::deliver && a.kind != ActionKind::timer) || pv.big) return Cached::full_path;
+    const Layout& L = lay_;
+    const RobotId actor = a.robot;
+    const bool durable = parent.crashes_left > 0;
+    std::uint64_t key[LocalStep::kKeyWords] = {};
+    key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16;
+    std::memcpy(key + 1, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
+    if (durable)
+      std::memcpy(key + 1 + kMaxNodeWords, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
+                  8 * L.durable_words);
+    if (a.kind == ActionKind::deliver) {
+      std::uint64_t* mk = key + 1 + kMaxNodeWords + kMaxDurableWords;
+      std::memcpy(mk, ph.key[a.arg], 8 * L.msg_words);
+      mk[0] &= ~count_mask();
+    }
+    // Independent multiplies, one finaliser: a cache slot's hash needs spread, not strength.
+    std::uint64_t kh = 0;
+    for (std::size_t i = 0; i < LocalStep::kKeyWords; ++i) kh += (key[i] ^ (key[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
+    LocalStep& e = cache.slot(mix64(kh));
+    if (!e.used || !same_words(e.key, key, LocalStep::kKeyWords)) {
+      ++cache.misses;
+      fill_local_step(e, key, parent, a, durable);
+    } else {
+      ++cache.hits;
+    }
+    if (!e.cacheable) return Cached::full_path;
+    // The Lamport values after the step: canonical already, or the full path renames them.
+    const bool removed = removes_message(ph, a);
+    std::uint64_t values = 1 | e.values;
+    for (RobotId r = 0; r < n_; ++r)
+      if (r != actor) values |= pv.node[r];
+    for (std::size_t j = 0; j < parent.nmsg; ++j)
+      if (!(removed && j == a.arg)) values |= pv.msg[j];
+    if (!gaps_canonical(values)) return Cached::full_path;
+    // The delta, as prepare_delta builds it: the header (only the message count changes), the robot's
+    // records, the network.
+    const std::size_t nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh;
+    std::memcpy(d.header, prec, 8 * L.header_words);
+    set_header_nmsg(d.header, nmsg);
+    std::uint64_t h = ph.total - ph.header + component_hash(d.header, L.header_words, kTagHeader);
+    d.actor = actor;
+    d.durable_too = durable;
+    std::memcpy(d.node, e.node, sizeof d.node);
+    h += e.node_hash - ph.node[actor];
+    if (durable) {
+      std::memcpy(d.durable, e.durable, sizeof d.durable);
+      h += e.durable_hash - ph.durable[actor];
+    }
+    if (!delta_messages(parent.nmsg, ph, a, e.fresh, e.nfresh, d, h)) return Cached::full_path;
+    // No new message merges with one in flight (delta_messages), so each one adds a record and adds
+    // to its link's load (absorb()'s bounds).
+    if (nmsg > kMaxInFlight) return Cached::blocked;
+    std::uint8_t load[kMaxRobots * kMaxRobots];
+    std::memcpy(load, pv.load, std::size_t{n_} * n_);
+    if (a.kind == ActionKind::deliver) --load[link_of(ph.key[a.arg])];
+    for (std::size_t k = 0; k < e.nfresh; ++k)
+      if (++load[link_of(e.fresh[k])] > spec_.bounds.channel_capacity) return Cached::blocked;
+    fp = h;
+    len = 8 * (L.header_words + n_ * L.node_words + (durable ? n_ * L.durable_words : 0) + nmsg * L.msg_words);
+    step = &e;
+    return Cached::ok;
+  }
+
   /// One step without canonicalisation (apply() = step() + canonicalise()).
   StepStatus step(World& w, const Action& a, StepEffects& eff) const {
     if (a.wide) [[unlikely]]
@@ -473,6 +605,74 @@ class Cluster {
     return StepStatus::ok;
   }
 
+  // A cache miss: runs the robot's code on a copy of its records, as step_plain() and
+  // actor_canonical_values() do, and keeps the result if the cache can hold it.
+  [[gnu::noinline]] void fill_local_step(LocalStep& e, const std::uint64_t* key, const World& parent, const Action& a,
+                                         bool durable) const {
+    std::memcpy(e.key, key, sizeof e.key);
+    e.used = true;
+    e.cacheable = false;
+    const RobotId r = a.robot;
+    std::array<NodeState, kMaxRobots> node;
+    std::array<Durable, kMaxRobots> dur;
+    node[r] = parent.node[r];
+    dur[r] = parent.durable[r];
+    StepEffects eff;
+    if (a.kind == ActionKind::deliver)
+      Steps::deliver(spec_.team, node.data(), dur.data(), parent.net[a.arg].msg, now_for_delivery(), eff);
+    else
+      Steps::timer(spec_.team, node.data(), dur.data(), r, fire_time(node[r]), eff);
+    if (eff.out.messages.size() > LocalStep::kFresh) return;
+    abstract_time(node[r]);
+    if (!durable) dur[r] = Durable{};
+    bool big = false;
+    e.values = value_bits(node[r], [](const NodeState& s, auto&& f) { node_lamport(s, f); }, big) |
+               value_bits(dur[r], [](const Durable& d, auto&& f) { durable_lamport(d, f); }, big);
+    std::uint64_t bad = 0;
+    {
+      BitWriter nw{e.node};
+      pack_node(node[r], 0, nw);
+      bad |= nw.bad;
+      BitWriter dw{e.durable};
+      pack_durable(dur[r], dw);
+      bad |= dw.bad;
+    }
+    e.node_hash = component_hash(e.node, lay_.node_words, kTagNode + r);
+    e.durable_hash = component_hash(e.durable, lay_.durable_words, kTagDurable + r);
+    e.nfresh = static_cast<std::uint8_t>(eff.out.messages.size());
+    for (std::size_t k = 0; k < e.nfresh; ++k) {
+      const Message& m = eff.out.messages[k];
+      e.values |= value_bits(m, [](const Message& x, auto&& f) { message_lamport(x, f); }, big);
+      InFlight f;
+      f.msg = m;
+      e.fresh[k][1] = 0;
+      pack_message(f, e.fresh[k], bad);
+    }
+    if (big || bad) return;  // the full path renames, or reports the field that does not fit
+    e.after = node[r];
+    e.stale_acted = eff.stale_acted;
+    e.commit = false;
+    e.roles_taken = 0;
+    for (const Event& ev : eff.out.events) {
+      if (ev.kind == EventKind::swap_committed) e.commit = true;
+      if (ev.kind == EventKind::role_taken && ev.role < 32) e.roles_taken |= 1u << ev.role;
+    }
+    e.cacheable = true;
+  }
+  // Writes the message count into a header record (pack_header's field order).
+  void set_header_nmsg(std::uint64_t* header, std::size_t nmsg) const {
+    const Layout& L = lay_;
+    const unsigned at = n_ * L.attempts + L.drops + L.dups + L.crashes + L.partitions, off = at & 63;
+    const std::uint64_t field = (std::uint64_t{1} << L.nmsg) - 1, v = nmsg & field;
+    std::uint64_t& lo = header[at >> 6];
+    lo = (lo & ~(field << off)) | v << off;
+    if (off + L.nmsg > 64) {  // the field runs into the next word
+      std::uint64_t& hi = header[(at >> 6) + 1];
+      const unsigned spill = off + L.nmsg - 64;
+      hi = (hi & ~((std::uint64_t{1} << spill) - 1)) | v >> (64 - off);
+    }
+  }
+
   // ---- Lamport gaps (the wide steps) ------------------------------------------------------------
 
   // The value the robot's next attempt takes (Node::start_attempt: its highest value heard + 1).
@@ -485,19 +685,48 @@ class Cluster {
     return s.phase == Phase::backoff ||
            (s.phase == Phase::idle && s.role == kNoRole && spec_.team.variant == Variant::hardened);
   }
+  // The Lamport fields of each kind of record (S: the record type, const or not).
+  template <class S, class F>
+  static void node_lamport(S& s, F&& f) {
+    f(s.attempt.seq);
+    f(s.last_decided.seq);
+    f(s.seq);
+  }
+  template <class D, class F>
+  static void durable_lamport(D& d, F&& f) {
+    f(d.promised.seq);
+    f(d.last_decided.seq);
+  }
+  template <class M, class F>
+  static void message_lamport(M& m, F&& f) {
+    f(m.attempt.seq);
+    f(m.hint_seq);
+  }
   template <class W, class F>  // W: World or const World
   void for_each_lamport(W& w, F&& f) const {
     for (RobotId r = 0; r < n_; ++r) {
-      f(w.node[r].attempt.seq);
-      f(w.node[r].last_decided.seq);
-      f(w.node[r].seq);
-      f(w.durable[r].promised.seq);
-      f(w.durable[r].last_decided.seq);
+      node_lamport(w.node[r], f);
+      durable_lamport(w.durable[r], f);
     }
-    for (std::size_t i = 0; i < w.nmsg; ++i) {
-      f(w.net[i].msg.attempt.seq);
-      f(w.net[i].msg.hint_seq);
-    }
+    for (std::size_t i = 0; i < w.nmsg; ++i) message_lamport(w.net[i].msg, f);
+  }
+  // Bit v set for each value v below 64 that f gives; `big` when one is 64 or more.
+  template <class R, class Each>
+  static std::uint64_t value_bits(const R& rec, Each&& each, bool& big) {
+    std::uint64_t bits = 0;
+    each(rec, [&](std::uint32_t v) {
+      big = big || v >= 64;
+      bits |= std::uint64_t{1} << (v & 63);
+    });
+    return bits;
+  }
+  // Whether values (as value_bits, all below 64, with 0) are canonical under rename_lamport: no
+  // two missing values in a row below the highest.
+  static bool gaps_canonical(std::uint64_t bits) {
+    const int top = 63 - __builtin_clzll(bits | 1);
+    const std::uint64_t below = top >= 63 ? ~0ull : (std::uint64_t{1} << (top + 1)) - 1;
+    const std::uint64_t holes = ~bits & below;
+    return (holes & (holes >> 1)) == 0;
   }
   void shift_lamport_above(World& w, std::uint32_t x) const {
     for_each_lamport(w, [&](std::uint32_t& v) {
@@ -613,76 +842,67 @@ class Cluster {
 
   /// Rebuilds a World from encode() output.
   void decode(const std::uint8_t* in, World& w) const {
+    BitReader br{in};
+    decode_header(br, w);
+    for (RobotId r = 0; r < n_; ++r) decode_node(br, r, w.node[r], w.timer_rank[r]);
+    decode_durables(br, w);
+    for (std::size_t k = 0; k < w.nmsg; ++k) decode_message(br, w.net[k]);
+  }
+
+  /// decode() through a cache of decoded node and message records (the explorer decodes every state
+  /// it expands, and most of their records have been decoded before).
+  class DecodeCache {
+   public:
+    DecodeCache() : nodes_(kSlots), msgs_(kSlots) {}
+   private:
+    friend class Cluster;
+    static constexpr unsigned kLog2 = 12;
+    static constexpr std::size_t kSlots = std::size_t{1} << kLog2;
+    struct NodeSlot {
+      std::uint64_t words[kMaxNodeWords];
+      RobotId robot = kNoRobot;
+      std::uint8_t rank = 0;
+      NodeState s{};
+    };
+    struct MsgSlot {
+      std::uint64_t words[kMaxMsgWords];
+      bool used = false;
+      InFlight f{};
+    };
+    std::vector<NodeSlot> nodes_;
+    std::vector<MsgSlot> msgs_;
+  };
+  void decode(const std::uint8_t* in, World& w, DecodeCache& dc) const {
     const Layout& L = lay_;
     BitReader br{in};
-    w.robots = n_;
-    for (RobotId r = 0; r < n_; ++r) w.attempts_left[r] = static_cast<std::uint8_t>(br.get(L.attempts));
-    w.drops_left = static_cast<std::uint8_t>(br.get(L.drops));
-    w.dups_left = static_cast<std::uint8_t>(br.get(L.dups));
-    w.crashes_left = static_cast<std::uint8_t>(br.get(L.crashes));
-    w.partitions_left = static_cast<std::uint8_t>(br.get(L.partitions));
-    w.nmsg = static_cast<std::uint8_t>(br.get(L.nmsg));
-    br.align();
-    const bool bounded = spec_.bounds.timing == TimingModel::bounded;
+    decode_header(br, w);
     for (RobotId r = 0; r < n_; ++r) {
-      NodeState& s = w.node[r];
-      const auto code = static_cast<std::uint8_t>(br.get(L.code));
-      w.timer_rank[r] = 0;
-      if (code == 0) {
-        s.deadline = kNever;
-      } else if (bounded) {
-        s.deadline = static_cast<TimeUs>(code - 1) * spec_.bounds.quantum_us;
-      } else {
-        s.deadline = 0;
-        if (spec_.bounds.timing == TimingModel::ordered_timers) w.timer_rank[r] = code;
+      std::uint64_t words[kMaxNodeWords];
+      std::memcpy(words, in + 8 * br.word, 8 * L.node_words);
+      auto& slot = dc.nodes_[slot_of(words, L.node_words, r, DecodeCache::kLog2)];
+      if (slot.robot != r || !same_words(slot.words, words, L.node_words)) {
+        BitReader nr{in + 8 * br.word};
+        decode_node(nr, r, slot.s, slot.rank);
+        std::memcpy(slot.words, words, 8 * L.node_words);
+        slot.robot = r;
       }
-      get_attempt(br, s.attempt);
-      get_attempt(br, s.last_decided);
-      s.seq = static_cast<std::uint32_t>(br.get(L.seq));
-      s.rng = bounded ? static_cast<std::uint32_t>(br.get(L.rng)) : 1u;
-      s.incarnation = static_cast<std::uint16_t>(br.get(L.inc));
-      s.acks = static_cast<std::uint16_t>(br.get(n_));
-      s.self = r;
-      s.role = get_role(br);
-      s.role_before = get_role(br);
-      s.phase = static_cast<Phase>(br.get(3));
-      s.resends = static_cast<std::uint8_t>(br.get(L.resends));
-      s.retries_left = static_cast<std::uint8_t>(br.get(L.retries));
-      s.flags = static_cast<std::uint8_t>(br.get(3));
-      s.repairs = static_cast<std::uint8_t>(br.get(L.repairs));
-      s.plan = Assignment{};
-      for (RobotId k = 0; k < n_; ++k) s.plan[k] = get_role(br);
-      br.align();
+      w.node[r] = slot.s;
+      w.timer_rank[r] = slot.rank;
+      br.word += L.node_words;
     }
-    if (w.crashes_left > 0) {
-      for (RobotId r = 0; r < n_; ++r) {
-        Durable& d = w.durable[r];
-        d.incarnation = static_cast<std::uint16_t>(br.get(L.inc));
-        get_attempt(br, d.promised);
-        get_attempt(br, d.last_decided);
-        d.last_committed = br.get(1) != 0;
-        br.align();
-      }
-    } else {
-      for (RobotId r = 0; r < n_; ++r) w.durable[r] = Durable{};
-    }
+    decode_durables(br, w);
     for (std::size_t k = 0; k < w.nmsg; ++k) {
-      InFlight& f = w.net[k];
-      Message& m = f.msg;
-      m = Message{};
-      f.count = static_cast<std::uint8_t>(br.get(L.count));
-      m.type = static_cast<MsgType>(br.get(4));
-      m.from = static_cast<RobotId>(br.get(L.from));
-      m.to = static_cast<RobotId>(br.get(L.from));
-      m.sender_incarnation = static_cast<std::uint16_t>(br.get(L.inc));
-      get_attempt(br, m.attempt);
-      m.role = get_role(br);
-      m.detail = static_cast<std::uint8_t>(br.get(2));
-      m.hint_seq = static_cast<std::uint32_t>(br.get(L.seq));
-      f.age = static_cast<std::uint8_t>(br.get(L.age));
-      for (RobotId j = 0; j < n_; ++j) m.plan[j] = get_role(br);
-      m.team = spec_.team.team_id;
-      br.align();
+      std::uint64_t words[kMaxMsgWords];
+      std::memcpy(words, in + 8 * br.word, 8 * L.msg_words);
+      auto& slot = dc.msgs_[slot_of(words, L.msg_words, 0, DecodeCache::kLog2)];
+      if (!slot.used || !same_words(slot.words, words, L.msg_words)) {
+        BitReader mr{in + 8 * br.word};
+        decode_message(mr, slot.f);
+        std::memcpy(slot.words, words, 8 * L.msg_words);
+        slot.used = true;
+      }
+      w.net[k] = slot.f;
+      br.word += L.msg_words;
     }
   }
 
@@ -762,6 +982,94 @@ class Cluster {
       }
     }
   };
+
+  // decode()'s parts, each reading one record (header, node, the durable records, message).
+  void decode_header(BitReader& br, World& w) const {
+    const Layout& L = lay_;
+    w.robots = n_;
+    for (RobotId r = 0; r < n_; ++r) w.attempts_left[r] = static_cast<std::uint8_t>(br.get(L.attempts));
+    w.drops_left = static_cast<std::uint8_t>(br.get(L.drops));
+    w.dups_left = static_cast<std::uint8_t>(br.get(L.dups));
+    w.crashes_left = static_cast<std::uint8_t>(br.get(L.crashes));
+    w.partitions_left = static_cast<std::uint8_t>(br.get(L.partitions));
+    w.nmsg = static_cast<std::uint8_t>(br.get(L.nmsg));
+    br.align();
+  }
+  void decode_node(BitReader& br, RobotId r, NodeState& s, std::uint8_t& timer_rank) const {
+    const Layout& L = lay_;
+    const bool bounded = spec_.bounds.timing == TimingModel::bounded;
+    const auto code = static_cast<std::uint8_t>(br.get(L.code));
+    timer_rank = 0;
+    if (code == 0) {
+      s.deadline = kNever;
+    } else if (bounded) {
+      s.deadline = static_cast<TimeUs>(code - 1) * spec_.bounds.quantum_us;
+    } else {
+      s.deadline = 0;
+      if (spec_.bounds.timing == TimingModel::ordered_timers) timer_rank = code;
+    }
+    get_attempt(br, s.attempt);
+    get_attempt(br, s.last_decided);
+    s.seq = static_cast<std::uint32_t>(br.get(L.seq));
+    s.rng = bounded ? static_cast<std::uint32_t>(br.get(L.rng)) : 1u;
+    s.incarnation = static_cast<std::uint16_t>(br.get(L.inc));
+    s.acks = static_cast<std::uint16_t>(br.get(n_));
+    s.self = r;
+    s.role = get_role(br);
+    s.role_before = get_role(br);
+    s.phase = static_cast<Phase>(br.get(3));
+    s.resends = static_cast<std::uint8_t>(br.get(L.resends));
+    s.retries_left = static_cast<std::uint8_t>(br.get(L.retries));
+    s.flags = static_cast<std::uint8_t>(br.get(3));
+    s.repairs = static_cast<std::uint8_t>(br.get(L.repairs));
+    s.plan = Assignment{};
+    for (RobotId k = 0; k < n_; ++k) s.plan[k] = get_role(br);
+    br.align();
+  }
+  void decode_durables(BitReader& br, World& w) const {
+    const Layout& L = lay_;
+    if (w.crashes_left > 0) {
+      for (RobotId r = 0; r < n_; ++r) {
+        Durable& d = w.durable[r];
+        d.incarnation = static_cast<std::uint16_t>(br.get(L.inc));
+        get_attempt(br, d.promised);
+        get_attempt(br, d.last_decided);
+        d.last_committed = br.get(1) != 0;
+        br.align();
+      }
+    } else {
+      for (RobotId r = 0; r < n_; ++r) w.durable[r] = Durable{};
+    }
+  }
+  void decode_message(BitReader& br, InFlight& f) const {
+    const Layout& L = lay_;
+    Message& m = f.msg;
+    m = Message{};
+    f.count = static_cast<std::uint8_t>(br.get(L.count));
+    m.type = static_cast<MsgType>(br.get(4));
+    m.from = static_cast<RobotId>(br.get(L.from));
+    m.to = static_cast<RobotId>(br.get(L.from));
+    m.sender_incarnation = static_cast<std::uint16_t>(br.get(L.inc));
+    get_attempt(br, m.attempt);
+    m.role = get_role(br);
+    m.detail = static_cast<std::uint8_t>(br.get(2));
+    m.hint_seq = static_cast<std::uint32_t>(br.get(L.seq));
+    f.age = static_cast<std::uint8_t>(br.get(L.age));
+    for (RobotId j = 0; j < n_; ++j) m.plan[j] = get_role(br);
+    m.team = spec_.team.team_id;
+    br.align();
+  }
+  static bool same_words(const std::uint64_t* a, const std::uint64_t* b, std::size_t n) {
+    std::uint64_t diff = 0;
+    for (std::size_t i = 0; i < n; ++i) diff |= a[i] ^ b[i];
+    return diff == 0;
+  }
+  // A cache slot for a record of `n` words (and a small salt).
+  static std::size_t slot_of(const std::uint64_t* words, std::size_t n, std::uint64_t salt, unsigned log2) {
+    std::uint64_t h = salt * 0xD6E8FEB86659FD93ull;
+    for (std::size_t i = 0; i < n; ++i) h += (words[i] ^ (words[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
+    return static_cast<std::size_t>(mix64(h) >> (64 - log2));
+  }
 
   static unsigned bits_for(std::uint64_t max_value) {
     return max_value == 0 ? 0u : static_cast<unsigned>(64 - __builtin_clzll(max_value));
@@ -1043,12 +1351,7 @@ class Cluster {
         big |= v >> 6;
         bits |= std::uint64_t{1} << (v & 63);
       });
-      if (big == 0) {
-        const int top = 63 - __builtin_clzll(bits);
-        const std::uint64_t below = top >= 63 ? ~0ull : (std::uint64_t{1} << (top + 1)) - 1;
-        const std::uint64_t holes = ~bits & below;
-        if ((holes & (holes >> 1)) == 0) return false;  // no two missing values in a row
-      }
+      if (big == 0 && gaps_canonical(bits)) return false;
     }
     std::uint32_t vals[5 * kMaxRobots + 2 * kMaxInFlight + 1];
     std::size_t nv = 0;
@@ -1140,14 +1443,14 @@ class Cluster {
     bw.put(w.nmsg, L.nmsg);
     bw.align();
   }
-  void pack_node(const World& w, RobotId r, BitWriter& bw) const {
+  void pack_node(const World& w, RobotId r, BitWriter& bw) const { pack_node(w.node[r], w.timer_rank[r], bw); }
+  void pack_node(const NodeState& s, std::uint8_t timer_rank, BitWriter& bw) const {
     const Layout& L = lay_;
     const bool bounded = spec_.bounds.timing == TimingModel::bounded;
-    const NodeState& s = w.node[r];
     std::uint64_t code = 0;
     if (s.deadline != kNever) {
       if (bounded) code = static_cast<std::uint64_t>(s.deadline / spec_.bounds.quantum_us + 1);
-      else if (spec_.bounds.timing == TimingModel::ordered_timers) code = w.timer_rank[r];
+      else if (spec_.bounds.timing == TimingModel::ordered_timers) code = timer_rank;
       else code = 1;
     }
     bw.put(code, L.code);
@@ -1167,8 +1470,8 @@ class Cluster {
     for (RobotId k = 0; k < n_; ++k) bw.put(role_code(s.plan[k], bw.bad), L.role);
     bw.align();
   }
-  void pack_durable(const World& w, RobotId r, BitWriter& bw) const {
-    const Durable& d = w.durable[r];
+  void pack_durable(const World& w, RobotId r, BitWriter& bw) const { pack_durable(w.durable[r], bw); }
+  void pack_durable(const Durable& d, BitWriter& bw) const {
     bw.put(d.incarnation, lay_.inc);
     put_attempt(bw, d.promised);
     put_attempt(bw, d.last_decided);
@@ -1186,8 +1489,6 @@ class Cluster {
   bool prepare_delta(const World& parent, const RecordHashes& ph, const World& w,
                      const Action& a, RobotId actor, Delta& d, std::uint64_t& fp) const {
     const Layout& L = lay_;
-    const bool fifo = spec_.bounds.fifo;
-    const std::size_t mw = L.msg_words;
     std::uint64_t bad = 0;
     {
       BitWriter hw{d.header};
@@ -1209,11 +1510,39 @@ class Cluster {
         h += component_hash(d.durable, L.durable_words, kTagDurable + actor) - ph.durable[actor];
       }
     }
-    d.parent_nmsg = parent.nmsg;
+    const std::size_t base = parent.nmsg - (removes_message(ph, a) ? 1 : 0);
+    const std::size_t nfresh = w.nmsg - base;
+    if (nfresh > kMaxFresh) return false;
+    std::uint64_t fresh[kMaxFresh][kMaxMsgWords];
+    for (std::size_t k = base; k < w.nmsg; ++k) {
+      fresh[k - base][1] = 0;
+      pack_message(w.net[k], fresh[k - base], bad);
+    }
+    if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
+    if (!delta_messages(parent.nmsg, ph, a, fresh, nfresh, d, h)) return false;
+    fp = h;
+    return true;
+  }
+
+  // Whether the step takes the acted-on message's last copy off the network.
+  bool removes_message(const RecordHashes& ph, const Action& a) const {
+    return a.kind == ActionKind::deliver || a.kind == ActionKind::drop ? (ph.key[a.arg][0] & count_mask()) == 1 : false;
+  }
+
+  // The network half of prepare_delta: the acted-on message and the new ones (`fresh`, packed, in the
+  // order they were sent), into `d` and the fingerprint `h`. False when a new message is another copy
+  // of one in flight.
+  bool delta_messages(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a,
+                      const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h) const {
+    const Layout& L = lay_;
+    const bool fifo = spec_.bounds.fifo;
+    const std::size_t mw = L.msg_words;
+    std::uint64_t bad = 0;
+    d.parent_nmsg = static_cast<std::uint8_t>(parent_nmsg);
     d.on_message = a.kind == ActionKind::deliver || a.kind == ActionKind::drop || a.kind == ActionKind::duplicate;
     d.removed = false;
     d.arg = a.arg;
-    std::size_t base = parent.nmsg;
+    std::size_t base = parent_nmsg;
     // The link position that a message removed from its link frees (FIFO: later ones move up).
     std::size_t removed_link = SIZE_MAX;
     if (d.on_message) {
@@ -1231,21 +1560,19 @@ class Cluster {
         --base;
         if (fifo) {
           removed_link = link_of(d.changed);
-          for (std::size_t j = a.arg + 1; j < parent.nmsg && link_of(ph.key[j]) == removed_link; ++j)
+          for (std::size_t j = a.arg + 1; j < parent_nmsg && link_of(ph.key[j]) == removed_link; ++j)
             h += component_hash(ph.key[j], mw, kTagMessage + ph.pos[j] - 1) - ph.msg[j];
         }
       }
     }
-    const std::size_t nfresh = w.nmsg - base;
     if (nfresh > kMaxFresh) return false;
     d.nfresh = static_cast<std::uint8_t>(nfresh);
-    d.nmsg = w.nmsg;
+    d.nmsg = static_cast<std::uint8_t>(base + nfresh);
     std::uint8_t added[kMaxRobots * kMaxRobots];  // FIFO: new messages per link so far
     if (fifo)
-      for (std::size_t k = base; k < w.nmsg; ++k) added[w.net[k].msg.from * n_ + w.net[k].msg.to] = 0;
-    for (std::size_t k = base; k < w.nmsg; ++k) {
-      std::uint64_t key[kMaxMsgWords] = {0, 0};
-      pack_message(w.net[k], key, bad);
+      for (std::size_t k = 0; k < nfresh; ++k) added[link_of(fresh[k])] = 0;
+    for (std::size_t k = 0; k < nfresh; ++k) {
+      const std::uint64_t* key = fresh[k];
       if (fifo) {
         // Appended to its link, after every message already on it.
         const std::size_t link = link_of(key);
@@ -1253,7 +1580,7 @@ class Cluster {
         h += component_hash(key, mw, kTagMessage + pos);
       } else {
         // Another copy of a message in flight: the full path merges them (never expected).
-        for (std::size_t j = 0; j < parent.nmsg; ++j) {
+        for (std::size_t j = 0; j < parent_nmsg; ++j) {
           if (d.on_message && j == a.arg) continue;
           if (key_same_message(key, ph.key[j])) return false;
         }
@@ -1261,17 +1588,16 @@ class Cluster {
         h += component_hash(key, mw, kTagMessage);
       }
       // Insertion into the sorted new messages (FIFO: by link, arrival order kept).
-      std::size_t j = k - base;
+      std::size_t j = k;
       while (j > 0 && (fifo ? link_less(key, d.fresh[j - 1]) : key_less(key, d.fresh[j - 1]))) {
         std::memcpy(d.fresh[j], d.fresh[j - 1], sizeof d.fresh[j]);
         --j;
       }
       if (!fifo && j > 0 && key_same_message(key, d.fresh[j - 1])) return false;
-      if (!fifo && j + 1 < nfresh && j < k - base && key_same_message(key, d.fresh[j + 1])) return false;
-      std::memcpy(d.fresh[j], key, sizeof key);
+      if (!fifo && j + 1 < nfresh && j < k && key_same_message(key, d.fresh[j + 1])) return false;
+      std::memcpy(d.fresh[j], key, sizeof d.fresh[j]);
     }
     if (bad) throw std::logic_error("roleswap::model: a state field exceeds its encoded width (explorer bug)");
-    fp = h;
     return true;
   }
 

@@ -79,37 +79,61 @@ inline bool valid_assignment(const TeamConfig& cfg, const Assignment& holdings, 
 }
 
 // ---- the same on a World ---------------------------------------------------------------------------
+// Through TeamFacts: what the properties read of each robot, as bit masks, so that the explorer's
+// cached steps (Cluster::apply_cached) decide a successor's properties from its parent's facts and
+// the stepping robot's new ones, without the successor's World, by the same definitions.
+
+/// The facts the properties read of one robot.
+struct RobotFacts {
+  RoleId role = kNoRole;
+  bool in_attempt = false, repair_pending = false, busy = false, armed = false;
+};
+inline RobotFacts facts_of(const NodeState& s) {
+  return {s.role, in_attempt(s), repair_pending(s), s.phase != Phase::idle, s.deadline != kNever};
+}
+
+/// The facts of a team, and how many messages are in flight (records: copies do not matter here).
+struct TeamFacts {
+  Assignment holdings{};
+  std::uint16_t in_attempt = 0, repair_pending = 0, busy = 0, armed = 0;
+  std::uint8_t nmsg = 0;
+  void set(RobotId r, const RobotFacts& f) {
+    const auto bit = static_cast<std::uint16_t>(1u << r), keep = static_cast<std::uint16_t>(~bit);
+    holdings[r] = f.role;
+    in_attempt = static_cast<std::uint16_t>((in_attempt & keep) | (f.in_attempt ? bit : 0));
+    repair_pending = static_cast<std::uint16_t>((repair_pending & keep) | (f.repair_pending ? bit : 0));
+    busy = static_cast<std::uint16_t>((busy & keep) | (f.busy ? bit : 0));
+    armed = static_cast<std::uint16_t>((armed & keep) | (f.armed ? bit : 0));
+  }
+};
+inline TeamFacts facts_of(const World& w) {
+  TeamFacts t;
+  for (RobotId r = 0; r < w.robots; ++r) t.set(r, facts_of(w.node[r]));
+  t.nmsg = w.nmsg;
+  return t;
+}
 
 /// Quiet (S2): nothing in flight and no robot in an attempt.
-inline bool quiet(const World& w) {
-  if (w.nmsg != 0) return false;
-  for (RobotId r = 0; r < w.robots; ++r)
-    if (in_attempt(w.node[r])) return false;
-  return true;
-}
-inline bool repair_pending(const World& w) {
-  for (RobotId r = 0; r < w.robots; ++r)
-    if (repair_pending(w.node[r])) return true;
-  return false;
-}
+inline bool quiet(const TeamFacts& t) { return t.nmsg == 0 && t.in_attempt == 0; }
+inline bool quiet(const World& w) { return quiet(facts_of(w)); }
+inline bool repair_pending(const World& w) { return facts_of(w).repair_pending != 0; }
 
 /// S1 on one state.
+inline bool exclusive_roles(const TeamConfig& cfg, const TeamFacts& t) { return exclusive_roles(cfg, t.holdings); }
 inline bool exclusive_roles(const TeamConfig& cfg, const World& w) { return exclusive_roles(cfg, w.holdings()); }
 
 /// S2 on one state (vacuously true when the state is not quiet).
+inline bool valid_when_quiet(const TeamConfig& cfg, const TeamFacts& t) {
+  if (!quiet(t)) return true;
+  return valid_assignment(cfg, t.holdings, t.repair_pending != 0);
+}
 template <class NodeT>
 bool valid_when_quiet(const Cluster<NodeT>& c, const World& w) {
-  if (!quiet(w)) return true;
-  return valid_assignment(c.team(), w.holdings(), repair_pending(w));
+  return valid_when_quiet(c.team(), facts_of(w));
 }
 
 /// A robot is busy when it is in any phase but idle (locked, released, initiating, backing off).
-inline std::uint16_t busy_mask(const World& w) {
-  std::uint16_t m = 0;
-  for (RobotId r = 0; r < w.robots; ++r)
-    if (w.node[r].phase != Phase::idle) m = static_cast<std::uint16_t>(m | (1u << r));
-  return m;
-}
+inline std::uint16_t busy_mask(const World& w) { return facts_of(w).busy; }
 
 /// Bit of liveness_mask() set when the state is not at rest: a message is in flight, a timer is armed
 /// or a robot is busy. (The explorer handles at most 15 robots, so bit 15 is free.)
@@ -118,12 +142,11 @@ inline constexpr std::uint16_t kNotAtRest = 1u << 15;
 /// What the liveness check keeps per state: busy_mask() plus kNotAtRest. L2 looks for fair cycles
 /// among states not at rest only: under `bounded` timing an idle team lets time pass forever (a
 /// self-loop), which is the quiet end L2 asks for, not a failure to reach it.
-inline std::uint16_t liveness_mask(const World& w) {
-  std::uint16_t m = busy_mask(w);
-  bool armed = false;
-  for (RobotId r = 0; r < w.robots; ++r) armed = armed || w.node[r].deadline != kNever;
-  if (m != 0 || armed || w.nmsg != 0) m = static_cast<std::uint16_t>(m | kNotAtRest);
+inline std::uint16_t liveness_mask(const TeamFacts& t) {
+  std::uint16_t m = t.busy;
+  if (m != 0 || t.armed != 0 || t.nmsg != 0) m = static_cast<std::uint16_t>(m | kNotAtRest);
   return m;
 }
+inline std::uint16_t liveness_mask(const World& w) { return liveness_mask(facts_of(w)); }
 
 }  // namespace roleswap::model
