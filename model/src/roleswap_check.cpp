@@ -9,6 +9,7 @@
 #include <string>
 
 #include "config_file.hpp"
+#include "roleswap/model/config_limits.hpp"
 #include "roleswap/model/report.hpp"
 
 using namespace roleswap;
@@ -84,7 +85,7 @@ int main(int argc, char** argv) {
   std::uint32_t walk_length = 400;
 
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback")->capture_default_str();
-  app.add_option("--robots", robots, "team size N (2..15)")->capture_default_str();
+  app.add_option("--robots", robots, "team size N (" + range_text(flag_limit("--robots")) + ")")->capture_default_str();
   app.add_option("--roles", roles, "number of roles M (1..N; default N)");
   std::vector<std::string> pinned_items, initiator_items;
   app.add_option("--pinned", pinned_items, "pins, e.g. 0=0,2=3 (role R only ever held by robot I)")->delimiter(',');
@@ -149,20 +150,15 @@ int main(int argc, char** argv) {
     if (!config_file.empty()) spec = spec_from_json(load_config_file(config_file));
     TeamConfig& t = spec.team;
     Bounds& b = spec.bounds;
-    auto range = [](long v, long lo, long hi, const char* what) {
-      if (v < lo || v > hi)
-        throw std::invalid_argument(std::string(what) + " must be between " + std::to_string(lo) + " and " + std::to_string(hi));
-      return v;
-    };
     if (given("--variant") || config_file.empty()) t.variant = variant_from(variant);
     if (given("--robots") || config_file.empty()) {
-      t.robots = static_cast<std::uint8_t>(range(robots, 2, 15, "--robots"));
+      t.robots = flag_value<std::uint8_t>(robots, flag_limit("--robots"));
       t.roles = t.robots;
       t.initial = TeamConfig::identity_assignment(t.roles);
       t.pinned_robot = TeamConfig::filled(kNoRobot);
     }
     if (given("--roles")) {
-      t.roles = static_cast<std::uint8_t>(range(roles, 1, t.robots, "--roles"));
+      t.roles = flag_value<std::uint8_t>(roles, roles_limit(t.robots));
       t.initial = TeamConfig::identity_assignment(t.roles);
     }
     if (given("--pinned")) {
@@ -170,8 +166,8 @@ int main(int argc, char** argv) {
       for (const std::string& item : split(pinned, ',')) {
         const auto eq = item.find('=');
         if (eq == std::string::npos) throw std::invalid_argument("--pinned: expected R=I, got '" + item + "'");
-        const long role = range(parse_int(item.substr(0, eq), "--pinned"), 0, t.roles - 1, "--pinned role");
-        const long robot = range(parse_int(item.substr(eq + 1), "--pinned"), 0, t.robots - 1, "--pinned robot");
+        const long role = check_range(parse_int(item.substr(0, eq), "--pinned"), 0, t.roles - 1, "--pinned role");
+        const long robot = check_range(parse_int(item.substr(eq + 1), "--pinned"), 0, t.robots - 1, "--pinned robot");
         t.pinned_robot[static_cast<std::size_t>(role)] = static_cast<RobotId>(robot);
       }
       // Start from an assignment that respects the pins: each pinned role with its robot.
@@ -200,27 +196,27 @@ int main(int argc, char** argv) {
       } else {
         b.initiators = 0;
         for (const std::string& item : split(initiators, ','))
-          b.initiators |= 1u << range(parse_int(item, "--initiators"), 0, t.robots - 1, "--initiators");
+          b.initiators |= 1u << check_range(parse_int(item, "--initiators"), 0, t.robots - 1, "--initiators");
         if (b.initiators == 0) throw std::invalid_argument("--initiators: empty list");
       }
     }
-    if (given("--attempts") || config_file.empty()) b.attempts = static_cast<std::uint8_t>(range(attempts, 0, 20, "--attempts"));
-    if (given("--drop") || config_file.empty()) b.drops = static_cast<std::uint8_t>(range(drops, 0, 50, "--drop"));
-    if (given("--dup") || config_file.empty()) b.dups = static_cast<std::uint8_t>(range(dups, 0, 50, "--dup"));
-    if (given("--crash") || config_file.empty()) b.crashes = static_cast<std::uint8_t>(range(crashes, 0, 20, "--crash"));
+    if (given("--attempts") || config_file.empty()) b.attempts = flag_value<std::uint8_t>(attempts, flag_limit("--attempts"));
+    if (given("--drop") || config_file.empty()) b.drops = flag_value<std::uint8_t>(drops, flag_limit("--drop"));
+    if (given("--dup") || config_file.empty()) b.dups = flag_value<std::uint8_t>(dups, flag_limit("--dup"));
+    if (given("--crash") || config_file.empty()) b.crashes = flag_value<std::uint8_t>(crashes, flag_limit("--crash"));
     if (given("--partitions") || config_file.empty())
-      b.partitions = static_cast<std::uint8_t>(range(partitions, 0, 20, "--partitions"));
+      b.partitions = flag_value<std::uint8_t>(partitions, flag_limit("--partitions"));
     if (given("--fifo")) b.fifo = fifo;
     if (given("--timing") || config_file.empty()) b.timing = timing_from(timing);
     if (given("--channel-capacity") || config_file.empty())
-      b.channel_capacity = static_cast<std::uint8_t>(range(capacity, 1, 40, "--channel-capacity"));
-    if (given("--quantum-us")) b.quantum_us = range(quantum_us, 1, 1'000'000'000, "--quantum-us");
-    if (given("--max-delay")) b.max_delay = static_cast<std::uint8_t>(range(max_delay, 1, 100, "--max-delay"));
-    if (given("--drift")) b.drift = static_cast<std::uint8_t>(range(drift, 0, 100, "--drift"));
+      b.channel_capacity = flag_value<std::uint8_t>(capacity, flag_limit("--channel-capacity"));
+    if (given("--quantum-us")) b.quantum_us = flag_value<TimeUs>(quantum_us, flag_limit("--quantum-us"));
+    if (given("--max-delay")) b.max_delay = flag_value<std::uint8_t>(max_delay, flag_limit("--max-delay"));
+    if (given("--drift")) b.drift = flag_value<std::uint8_t>(drift, flag_limit("--drift"));
     if (given("--no-repair")) t.timing.auto_repair = false;
-    if (given("--resends")) t.timing.max_resends = static_cast<std::uint8_t>(range(resends, 0, 20, "--resends"));
-    if (given("--retries")) t.timing.lock_retries = static_cast<std::uint8_t>(range(retries, 0, 20, "--retries"));
-    if (given("--repairs")) t.timing.max_repairs = static_cast<std::uint8_t>(range(repairs, 0, 20, "--repairs"));
+    if (given("--resends")) t.timing.max_resends = flag_value<std::uint8_t>(resends, flag_limit("--resends"));
+    if (given("--retries")) t.timing.lock_retries = flag_value<std::uint8_t>(retries, flag_limit("--retries"));
+    if (given("--repairs")) t.timing.max_repairs = flag_value<std::uint8_t>(repairs, flag_limit("--repairs"));
     if (given("--proposals")) {
       if (proposals == "all") {
         spec.proposals.clear();

@@ -66,4 +66,35 @@ printf 'robots = 3.5\n' > "$dir/float.toml"
 expect 2 --config "$dir/float.toml"
 printf 'robots = 99\n' > "$dir/range.toml"
 expect 2 --config "$dir/range.toml"
+# One table of limits (model/include/roleswap/model/config_limits.hpp): a flag and the file field it
+# sets reject the same value, each error naming its flag or field, with the same limits.
+limits() { sed -n 's/.* must be between \(.*\)$/\1/p' "$dir/err.txt"; }
+for row in "--robots 16 - robots" "--robots 1 - robots" "--attempts 21 - attempts" "--drop 51 - drop" "--dup 51 - dup" \
+           "--crash 21 - crash" "--partitions 21 - partitions" "--channel-capacity 0 - channel_capacity" \
+           "--quantum-us 0 - quantum_us" "--max-delay 101 - max_delay" "--drift 101 - drift" \
+           "--resends 21 timeouts max_resends" "--retries 21 timeouts lock_retries" "--repairs 21 timeouts max_repairs"; do
+  read -r flag value section field <<< "$row"
+  expect 2 "$flag" "$value"
+  grep -q -- "$flag must be between" "$dir/err.txt" || { echo "FAIL: $flag $value: the error names no flag"; cat "$dir/err.txt"; fail=1; }
+  from_flag=$(limits)
+  if [ "$section" = - ]; then printf '%s = %s\n' "$field" "$value"; else printf '[%s]\n%s = %s\n' "$section" "$field" "$value"; fi > "$dir/limit.toml"
+  expect 2 --config "$dir/limit.toml"
+  grep -q -- "'$field' must be between" "$dir/err.txt" || { echo "FAIL: $field = $value: the error names no field"; cat "$dir/err.txt"; fail=1; }
+  from_file=$(limits)
+  [ -n "$from_flag" ] && [ "$from_flag" = "$from_file" ] || { echo "FAIL: $flag allows $from_flag, '$field' allows $from_file"; fail=1; }
+done
+expect 2 --robots 3 --roles 4
+grep -q -- "--roles must be between 1 and 3" "$dir/err.txt" || { echo "FAIL: --roles limit"; cat "$dir/err.txt"; fail=1; }
+printf 'robots = 3\nroles = 4\n' > "$dir/roles.toml"
+expect 2 --config "$dir/roles.toml"
+grep -q -- "'roles' must be between 1 and 3" "$dir/err.txt" || { echo "FAIL: 'roles' limit"; cat "$dir/err.txt"; fail=1; }
+# A flag overrides the file's field and is checked as a flag; the overridden run is the flags' run.
+expect 2 --config "$dir/team.toml" --attempts 21
+grep -q -- "--attempts must be between 0 and 20" "$dir/err.txt" || { echo "FAIL: flag over file not checked"; cat "$dir/err.txt"; fail=1; }
+expect 0 --config "$dir/team.toml" --variant hardened --proposals changing --json "$dir/override.json"
+python3 - "$dir/hardened.json" "$dir/override.json" <<'PY' || fail=1
+import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+if a["states"] != b["states"] or b["variant"] != "hardened": print("FAIL: flag over file differs", a["states"], b["states"]); sys.exit(1)
+PY
 exit $fail

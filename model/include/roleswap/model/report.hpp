@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "roleswap/model/checker.hpp"
+#include "roleswap/model/config_limits.hpp"
 
 namespace roleswap::model {
 
@@ -389,13 +390,13 @@ inline json spec_json(const ClusterSpec& s) {
           {"proposals", proposals}};
 }
 
+/// Field `f.field` of `j` checked against its entry of kFieldLimits (the error names the field);
+/// `fallback` when `j` lacks it.
 template <class T>
-T narrow_field(const json& j, const char* key, T fallback, long lo, long hi) {
+T narrow_field(const json& j, const FieldLimit& f, T fallback) {
+  const std::string key(f.field);
   if (!j.contains(key)) return fallback;
-  const long v = j.at(key).get<long>();
-  if (v < lo || v > hi)
-    throw std::invalid_argument(std::string("'") + key + "' must be between " + std::to_string(lo) + " and " + std::to_string(hi));
-  return static_cast<T>(v);
+  return narrow_checked<T>(j.at(key).get<long>(), f, "'" + key + "'");
 }
 
 /// A spec from a JSON object of the spec_json shape; absent fields keep `base`'s values.
@@ -405,12 +406,12 @@ inline ClusterSpec spec_from_json(const json& j, ClusterSpec base = {}) {
   Bounds& b = s.bounds;
   if (j.contains("variant")) t.variant = variant_from(j["variant"].get<std::string>());
   if (j.contains("robots")) {
-    t.robots = narrow_field<std::uint8_t>(j, "robots", 4, 2, 15);
+    t.robots = narrow_field<std::uint8_t>(j, field_limit("robots"), t.robots);
     t.roles = t.robots;
     t.initial = TeamConfig::identity_assignment(t.robots);
   }
   if (j.contains("roles")) {
-    t.roles = narrow_field<std::uint8_t>(j, "roles", t.robots, 1, t.robots);
+    t.roles = narrow_field<std::uint8_t>(j, roles_limit(t.robots), t.robots);
     t.initial = TeamConfig::identity_assignment(t.roles);
   }
   if (j.contains("pinned")) {
@@ -436,30 +437,30 @@ inline ClusterSpec spec_from_json(const json& j, ClusterSpec base = {}) {
       b.initiators |= 1u << r;
     }
   }
-  b.attempts = narrow_field<std::uint8_t>(j, "attempts", b.attempts, 0, 20);
-  b.drops = narrow_field<std::uint8_t>(j, "drop", b.drops, 0, 50);
-  b.dups = narrow_field<std::uint8_t>(j, "dup", b.dups, 0, 50);
-  b.crashes = narrow_field<std::uint8_t>(j, "crash", b.crashes, 0, 20);
-  b.partitions = narrow_field<std::uint8_t>(j, "partitions", b.partitions, 0, 20);
+  b.attempts = narrow_field<std::uint8_t>(j, field_limit("attempts"), b.attempts);
+  b.drops = narrow_field<std::uint8_t>(j, field_limit("drop"), b.drops);
+  b.dups = narrow_field<std::uint8_t>(j, field_limit("dup"), b.dups);
+  b.crashes = narrow_field<std::uint8_t>(j, field_limit("crash"), b.crashes);
+  b.partitions = narrow_field<std::uint8_t>(j, field_limit("partitions"), b.partitions);
   if (j.contains("fifo")) b.fifo = j["fifo"].get<bool>();
   if (j.contains("timing")) b.timing = timing_from(j["timing"].get<std::string>());
-  b.channel_capacity = narrow_field<std::uint8_t>(j, "channel_capacity", b.channel_capacity, 1, 40);
-  b.quantum_us = narrow_field<TimeUs>(j, "quantum_us", b.quantum_us, 1, 1'000'000'000);
-  b.max_delay = narrow_field<std::uint8_t>(j, "max_delay", b.max_delay, 1, 100);
-  b.drift = narrow_field<std::uint8_t>(j, "drift", b.drift, 0, 100);
+  b.channel_capacity = narrow_field<std::uint8_t>(j, field_limit("channel_capacity"), b.channel_capacity);
+  b.quantum_us = narrow_field<TimeUs>(j, field_limit("quantum_us"), b.quantum_us);
+  b.max_delay = narrow_field<std::uint8_t>(j, field_limit("max_delay"), b.max_delay);
+  b.drift = narrow_field<std::uint8_t>(j, field_limit("drift"), b.drift);
   if (j.contains("symmetry")) s.symmetry = j["symmetry"].get<bool>();
   if (j.contains("auto_repair")) t.timing.auto_repair = j["auto_repair"].get<bool>();
   if (j.contains("timeouts")) {
     const json& tj = j["timeouts"];
     Timing& tm = t.timing;
-    tm.ack_timeout_us = narrow_field<TimeUs>(tj, "ack_timeout_us", tm.ack_timeout_us, 1, 1'000'000'000);
-    tm.lock_timeout_us = narrow_field<TimeUs>(tj, "lock_timeout_us", tm.lock_timeout_us, 1, 1'000'000'000);
-    tm.max_resends = narrow_field<std::uint8_t>(tj, "max_resends", tm.max_resends, 0, 20);
-    tm.backoff_min_us = narrow_field<TimeUs>(tj, "backoff_min_us", tm.backoff_min_us, 0, 1'000'000'000);
-    tm.backoff_max_us = narrow_field<TimeUs>(tj, "backoff_max_us", tm.backoff_max_us, 0, 1'000'000'000);
-    tm.lock_retries = narrow_field<std::uint8_t>(tj, "lock_retries", tm.lock_retries, 0, 20);
-    tm.max_repairs = narrow_field<std::uint8_t>(tj, "max_repairs", tm.max_repairs, 0, 20);
-    tm.repair_delay_us = narrow_field<TimeUs>(tj, "repair_delay_us", tm.repair_delay_us, 1, 1'000'000'000);
+    tm.ack_timeout_us = narrow_field<TimeUs>(tj, field_limit("ack_timeout_us"), tm.ack_timeout_us);
+    tm.lock_timeout_us = narrow_field<TimeUs>(tj, field_limit("lock_timeout_us"), tm.lock_timeout_us);
+    tm.max_resends = narrow_field<std::uint8_t>(tj, field_limit("max_resends"), tm.max_resends);
+    tm.backoff_min_us = narrow_field<TimeUs>(tj, field_limit("backoff_min_us"), tm.backoff_min_us);
+    tm.backoff_max_us = narrow_field<TimeUs>(tj, field_limit("backoff_max_us"), tm.backoff_max_us);
+    tm.lock_retries = narrow_field<std::uint8_t>(tj, field_limit("lock_retries"), tm.lock_retries);
+    tm.max_repairs = narrow_field<std::uint8_t>(tj, field_limit("max_repairs"), tm.max_repairs);
+    tm.repair_delay_us = narrow_field<TimeUs>(tj, field_limit("repair_delay_us"), tm.repair_delay_us);
   }
   if (j.contains("proposals")) {
     s.proposals.clear();
