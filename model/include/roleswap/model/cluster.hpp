@@ -400,21 +400,45 @@ class Cluster {
 
   /// What a cached step needs of its parent beyond the record's hashes.
   struct ParentValues {
-    std::uint64_t node[kMaxRobots];   ///< value_bits of each robot's node and durable records
-    std::uint64_t msg[kMaxInFlight];  ///< ... of each in-flight message
-    bool big = false;                 ///< a Lamport value of 64 or more: no cached steps from here
+    std::uint64_t nodes_but[kMaxRobots];  ///< value_bits of the node and durable records of every robot but r
+    std::uint64_t msgs_but[kMaxInFlight];  ///< ... of every in-flight message but j
+    std::uint64_t msgs = 0;                ///< ... of every in-flight message
+    bool big = false;                     ///< a Lamport value of 64 or more: no cached steps from here
     std::uint8_t load[kMaxRobots * kMaxRobots];  ///< messages (copies counted) per link, from * robots + to
   };
   void parent_values(const World& w, ParentValues& pv) const {
     pv.big = false;
+    std::uint64_t node[kMaxRobots], msg[kMaxInFlight];
     for (RobotId r = 0; r < n_; ++r)
-      pv.node[r] = value_bits(w.node[r], [](const NodeState& s, auto&& f) { node_lamport(s, f); }, pv.big) |
-                   value_bits(w.durable[r], [](const Durable& d, auto&& f) { durable_lamport(d, f); }, pv.big);
+      node[r] = value_bits(w.node[r], [](const NodeState& s, auto&& f) { node_lamport(s, f); }, pv.big) |
+                value_bits(w.durable[r], [](const Durable& d, auto&& f) { durable_lamport(d, f); }, pv.big);
     std::memset(pv.load, 0, std::size_t{n_} * n_);
     for (std::size_t i = 0; i < w.nmsg; ++i) {
       const Message& m = w.net[i].msg;
-      pv.msg[i] = value_bits(m, [](const Message& x, auto&& f) { message_lamport(x, f); }, pv.big);
+      msg[i] = value_bits(m, [](const Message& x, auto&& f) { message_lamport(x, f); }, pv.big);
       pv.load[m.from * n_ + m.to] = static_cast<std::uint8_t>(pv.load[m.from * n_ + m.to] + w.net[i].count);
+    }
+    // "All but one" by prefix and suffix unions.
+    std::uint64_t acc = 0;
+    for (RobotId r = 0; r < n_; ++r) {
+      pv.nodes_but[r] = acc;
+      acc |= node[r];
+    }
+    acc = 0;
+    for (RobotId r = n_; r-- > 0;) {
+      pv.nodes_but[r] |= acc;
+      acc |= node[r];
+    }
+    acc = 0;
+    for (std::size_t i = 0; i < w.nmsg; ++i) {
+      pv.msgs_but[i] = acc;
+      acc |= msg[i];
+    }
+    pv.msgs = acc;
+    acc = 0;
+    for (std::size_t i = w.nmsg; i-- > 0;) {
+      pv.msgs_but[i] |= acc;
+      acc |= msg[i];
     }
   }
 
@@ -452,31 +476,21 @@ class Cluster {
   }
   enum class Cached : std::uint8_t { ok, blocked, full_path };
 
+  static bool cacheable_action(const Action& a) {
+    return !a.wide && (a.kind == ActionKind::deliver || a.kind == ActionKind::timer);
+  }
   /// apply_fingerprinted() for a delivery or a timer from the cache: the successor's delta (`d`, record
   /// length `len`) and fingerprint, or blocked, or full_path when the step must take the full path.
   /// `step` is the cached step (for its effects) on ok.
   Cached apply_cached(const World& parent, const std::uint8_t* prec, const RecordHashes& ph, const ParentValues& pv,
                       const Action& a, StepCache& cache, Delta& d, std::size_t& len, std::uint64_t& fp,
                       const LocalStep*& step) const {
-    if (a.wide || (a.kind != ActionKind::deliver && a.kind != ActionKind::timer) || pv.big) return Cached::full_path;
+    if (!cacheable_action(a) || pv.big) return Cached::full_path;
     const Layout& L = lay_;
     const RobotId actor = a.robot;
     const bool durable = parent.crashes_left > 0;
-    std::uint64_t key[LocalStep::kKeyWords] = {};
-    key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16;
-    std::memcpy(key + 1, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
-    if (durable)
-      std::memcpy(key + 1 + kMaxNodeWords, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
-                  8 * L.durable_words);
-    if (a.kind == ActionKind::deliver) {
-      std::uint64_t* mk = key + 1 + kMaxNodeWords + kMaxDurableWords;
-      std::memcpy(mk, ph.key[a.arg], 8 * L.msg_words);
-      mk[0] &= ~count_mask();
-    }
-    // Independent multiplies, one finaliser: a cache slot's hash needs spread, not strength.
-    std::uint64_t kh = 0;
-    for (std::size_t i = 0; i < LocalStep::kKeyWords; ++i) kh += (key[i] ^ (key[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
-    LocalStep& e = cache.slot(mix64(kh));
+    std::uint64_t key[LocalStep::kKeyWords];
+    LocalStep& e = cache.slot(local_step_key(durable, prec, ph, a, key));
     if (!e.used || !same_words(e.key, key, LocalStep::kKeyWords)) {
       ++cache.misses;
       fill_local_step(e, key, parent, a, durable);
@@ -485,12 +499,9 @@ class Cluster {
     }
     if (!e.cacheable) return Cached::full_path;
     // The Lamport values after the step: canonical already, or the full path renames them.
+    // (The robot's old records are replaced, and a delivered message's last copy leaves the network.)
     const bool removed = removes_message(ph, a);
-    std::uint64_t values = 1 | e.values;
-    for (RobotId r = 0; r < n_; ++r)
-      if (r != actor) values |= pv.node[r];
-    for (std::size_t j = 0; j < parent.nmsg; ++j)
-      if (!(removed && j == a.arg)) values |= pv.msg[j];
+    const std::uint64_t values = 1 | e.values | pv.nodes_but[actor] | (removed ? pv.msgs_but[a.arg] : pv.msgs);
     if (!gaps_canonical(values)) return Cached::full_path;
     // The delta, as prepare_delta builds it: the header (only the message count changes), the robot's
     // records, the network.
@@ -605,6 +616,28 @@ class Cluster {
     return StepStatus::ok;
   }
 
+  // The cache key of a step (kind, robot, whether durable records are kept; the robot's records and
+  // the message's without its count) and its hash.
+  std::uint64_t local_step_key(bool durable, const std::uint8_t* prec, const RecordHashes& ph, const Action& a,
+                               std::uint64_t* key) const {
+    const Layout& L = lay_;
+    const RobotId actor = a.robot;
+    std::memset(key, 0, 8 * LocalStep::kKeyWords);
+    key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16;
+    std::memcpy(key + 1, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
+    if (durable)
+      std::memcpy(key + 1 + kMaxNodeWords, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
+                  8 * L.durable_words);
+    if (a.kind == ActionKind::deliver) {
+      std::uint64_t* mk = key + 1 + kMaxNodeWords + kMaxDurableWords;
+      std::memcpy(mk, ph.key[a.arg], 8 * L.msg_words);
+      mk[0] &= ~count_mask();
+    }
+    // Independent multiplies, one finaliser: a cache slot's hash needs spread, not strength.
+    std::uint64_t kh = 0;
+    for (std::size_t i = 0; i < LocalStep::kKeyWords; ++i) kh += (key[i] ^ (key[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
+    return mix64(kh);
+  }
   // A cache miss: runs the robot's code on a copy of its records, as step_plain() and
   // actor_canonical_values() do, and keeps the result if the cache can hold it.
   [[gnu::noinline]] void fill_local_step(LocalStep& e, const std::uint64_t* key, const World& parent, const Action& a,
