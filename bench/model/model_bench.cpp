@@ -9,8 +9,10 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "roleswap/model/checker.hpp"
 
@@ -36,13 +38,14 @@ ClusterSpec base(Variant v, std::uint8_t retries, bool fifo) {
   return s;
 }
 
-void run_explorer(benchmark::State& st, const ClusterSpec& spec, bool compact) {
+void run_explorer(benchmark::State& st, const ClusterSpec& spec, bool compact, bool step_cache = true) {
   const Cluster<Node> c(spec);
   SearchResult r;
   for (auto _ : st) {
     SearchOptions opt;
     opt.liveness = false;
     opt.compact = compact;
+    opt.step_cache = step_cache;
     r = Checker<Node>(c, opt).run();
     benchmark::DoNotOptimize(r.states);
   }
@@ -51,15 +54,27 @@ void run_explorer(benchmark::State& st, const ClusterSpec& spec, bool compact) {
   st.counters["states_per_s"] = r.states_per_second;
   st.counters["bytes_per_state"] = r.bytes_per_state;
   st.counters["trace_bytes_per_state"] = r.trace_bytes_per_state;
+  st.counters["cached_steps"] = static_cast<double>(r.cached_steps) / static_cast<double>(r.transitions ? r.transitions : 1);
 }
+
+// The machine is shared and its speed drifts (the first runs of a process are often the slowest):
+// each benchmark is repeated, and the report gives the median and the maximum of every column (for
+// the rates: the best repetition).
+double max_of(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); }
 
 // The docs' base configuration (hardened, 47,666 states).
 void BM_ExplorerBase(benchmark::State& st) { run_explorer(st, base(Variant::hardened, 0, false), st.range(0) != 0); }
-BENCHMARK(BM_ExplorerBase)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ExplorerBase)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3)->Repetitions(5)
+    ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
 
-// The largest configuration of docs/verification.md that completes (hardened, --retries 1: 4.5 M states).
-void BM_ExplorerLargest(benchmark::State& st) { run_explorer(st, base(Variant::hardened, 1, false), st.range(0) != 0); }
-BENCHMARK(BM_ExplorerLargest)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1);
+// The largest configuration of docs/verification.md that completes (hardened, --retries 1: 4.5 M states),
+// in compaction mode, with the cache of local steps (/1/1) and without it (/1/0: the node code runs on
+// every step; roleswap-check --no-step-cache).
+void BM_ExplorerLargest(benchmark::State& st) {
+  run_explorer(st, base(Variant::hardened, 1, false), st.range(0) != 0, st.range(1) != 0);
+}
+BENCHMARK(BM_ExplorerLargest)->Args({1, 1})->Args({1, 0})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
 
 double children_cpu_seconds() {
   rusage u{};
@@ -112,7 +127,8 @@ void BM_ExplorerVersusSpin(benchmark::State& st) {
   st.counters["spin_states_per_s"] = spin_elapsed > 0 ? spin_states / spin_elapsed : 0;
   st.counters["ratio_cpu"] = spin_cpu > 0 && spin_states > 0 ? ours.states_per_cpu_second / (spin_states / spin_cpu) : 0;
 }
-BENCHMARK(BM_ExplorerVersusSpin)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_ExplorerVersusSpin)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
 
 }  // namespace
 

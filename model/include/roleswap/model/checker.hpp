@@ -592,6 +592,20 @@ class Checker {
     sc.emitted = e.nfresh;
   }
 
+  // ... of a drop or duplication served on the cached path: no robot changed.
+  void summarise_network_fault(Successor& sc, std::uint8_t nmsg, bool graph) const {
+    sc.stale_acted = false;
+    sc.commit = false;
+    sc.roles_moved = 0;
+    TeamFacts t = facts_;
+    t.nmsg = nmsg;
+    sc.exclusive = exclusive_;
+    sc.valid_quiet = valid_when_quiet(c_.team(), t);
+    sc.busy = graph ? liveness_mask(t) : 0;
+    sc.label = 0;  // not a protocol step
+    sc.emitted = 0;
+  }
+
   // Before expanding w: what cached steps need of it (see Cluster::apply_cached).
   void prepare_expansion(const World& w) {
     if (!use_cache_) return;
@@ -614,7 +628,8 @@ class Checker {
         case Cluster<NodeT>::Cached::ok:
           built = false;
           ++res_.cached_steps;
-          summarise_cached(sc, w, *e, d.nmsg, graph);
+          if (e) summarise_cached(sc, w, *e, d.nmsg, graph);
+          else summarise_network_fault(sc, d.nmsg, graph);
           return StepStatus::ok;
         case Cluster<NodeT>::Cached::full_path: break;
       }

@@ -403,6 +403,7 @@ class Cluster {
     std::uint64_t nodes_but[kMaxRobots];  ///< value_bits of the node and durable records of every robot but r
     std::uint64_t msgs_but[kMaxInFlight];  ///< ... of every in-flight message but j
     std::uint64_t msgs = 0;                ///< ... of every in-flight message
+    std::uint64_t nodes = 0;               ///< ... of every robot's records
     bool big = false;                     ///< a Lamport value of 64 or more: no cached steps from here
     std::uint8_t load[kMaxRobots * kMaxRobots];  ///< messages (copies counted) per link, from * robots + to
   };
@@ -429,6 +430,7 @@ class Cluster {
       pv.nodes_but[r] |= acc;
       acc |= node[r];
     }
+    pv.nodes = acc;
     acc = 0;
     for (std::size_t i = 0; i < w.nmsg; ++i) {
       pv.msgs_but[i] = acc;
@@ -477,7 +479,7 @@ class Cluster {
   enum class Cached : std::uint8_t { ok, blocked, full_path };
 
   static bool cacheable_action(const Action& a) {
-    return !a.wide && (a.kind == ActionKind::deliver || a.kind == ActionKind::timer);
+    return !a.wide && (a.kind == ActionKind::deliver || a.kind == ActionKind::timer || a.kind == ActionKind::initiate);
   }
   /// apply_fingerprinted() for a delivery or a timer from the cache: the successor's delta (`d`, record
   /// length `len`) and fingerprint, or blocked, or full_path when the step must take the full path.
@@ -485,7 +487,10 @@ class Cluster {
   Cached apply_cached(const World& parent, const std::uint8_t* prec, const RecordHashes& ph, const ParentValues& pv,
                       const Action& a, StepCache& cache, Delta& d, std::size_t& len, std::uint64_t& fp,
                       const LocalStep*& step) const {
-    if (!cacheable_action(a) || pv.big) return Cached::full_path;
+    if (pv.big) return Cached::full_path;
+    step = nullptr;
+    if (a.kind == ActionKind::drop || a.kind == ActionKind::duplicate) return apply_network_fault(parent, prec, ph, pv, a, d, len, fp);
+    if (!cacheable_action(a)) return Cached::full_path;
     const Layout& L = lay_;
     const RobotId actor = a.robot;
     const bool durable = parent.crashes_left > 0;
@@ -503,11 +508,13 @@ class Cluster {
     const bool removed = removes_message(ph, a);
     const std::uint64_t values = 1 | e.values | pv.nodes_but[actor] | (removed ? pv.msgs_but[a.arg] : pv.msgs);
     if (!gaps_canonical(values)) return Cached::full_path;
-    // The delta, as prepare_delta builds it: the header (only the message count changes), the robot's
-    // records, the network.
+    // The delta, as prepare_delta builds it: the header (the message count, and an initiation's
+    // budget), the robot's records, the network.
     const std::size_t nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh;
     std::memcpy(d.header, prec, 8 * L.header_words);
-    set_header_nmsg(d.header, nmsg);
+    set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
+    if (a.kind == ActionKind::initiate)
+      set_header_field(d.header, actor * L.attempts, L.attempts, parent.attempts_left[actor] - 1u);
     std::uint64_t h = ph.total - ph.header + component_hash(d.header, L.header_words, kTagHeader);
     d.actor = actor;
     d.durable_too = durable;
@@ -529,6 +536,29 @@ class Cluster {
     fp = h;
     len = 8 * (L.header_words + n_ * L.node_words + (durable ? n_ * L.durable_words : 0) + nmsg * L.msg_words);
     step = &e;
+    return Cached::ok;
+  }
+
+  // A drop or a duplication: no robot's code runs; the header (budget, message count) and the acted-on
+  // message change. step_plain's rules: a drop never waits, a duplicate waits when its link is full.
+  Cached apply_network_fault(const World& parent, const std::uint8_t* prec, const RecordHashes& ph,
+                             const ParentValues& pv, const Action& a, Delta& d, std::size_t& len, std::uint64_t& fp) const {
+    const Layout& L = lay_;
+    const bool drop = a.kind == ActionKind::drop;
+    const bool removed = removes_message(ph, a);
+    if (drop && removed && !gaps_canonical(1 | pv.nodes | pv.msgs_but[a.arg])) return Cached::full_path;
+    if (!drop && pv.load[link_of(ph.key[a.arg])] + 1u > spec_.bounds.channel_capacity) return Cached::blocked;
+    const std::size_t nmsg = parent.nmsg - (removed ? 1u : 0u);
+    std::memcpy(d.header, prec, 8 * L.header_words);
+    set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
+    if (drop) set_header_field(d.header, n_ * L.attempts, L.drops, parent.drops_left - 1u);
+    else set_header_field(d.header, n_ * L.attempts + L.drops, L.dups, parent.dups_left - 1u);
+    std::uint64_t h = ph.total - ph.header + component_hash(d.header, L.header_words, kTagHeader);
+    d.actor = kNoRobot;
+    d.durable_too = parent.crashes_left > 0;
+    if (!delta_messages(parent.nmsg, ph, a, nullptr, 0, d, h)) return Cached::full_path;
+    fp = h;
+    len = 8 * (L.header_words + n_ * L.node_words + (d.durable_too ? n_ * L.durable_words : 0) + nmsg * L.msg_words);
     return Cached::ok;
   }
 
@@ -623,7 +653,8 @@ class Cluster {
     const Layout& L = lay_;
     const RobotId actor = a.robot;
     std::memset(key, 0, 8 * LocalStep::kKeyWords);
-    key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16;
+    key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16 |
+             (a.kind == ActionKind::initiate ? std::uint64_t{a.arg} << 24 : 0);
     std::memcpy(key + 1, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
     if (durable)
       std::memcpy(key + 1 + kMaxNodeWords, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
@@ -653,8 +684,10 @@ class Cluster {
     StepEffects eff;
     if (a.kind == ActionKind::deliver)
       Steps::deliver(spec_.team, node.data(), dur.data(), parent.net[a.arg].msg, now_for_delivery(), eff);
-    else
+    else if (a.kind == ActionKind::timer)
       Steps::timer(spec_.team, node.data(), dur.data(), r, fire_time(node[r]), eff);
+    else
+      (void)Steps::initiate(spec_.team, node.data(), dur.data(), r, spec_.proposals[a.arg], 0, eff);
     if (eff.out.messages.size() > LocalStep::kFresh) return;
     abstract_time(node[r]);
     if (!durable) dur[r] = Durable{};
@@ -692,18 +725,23 @@ class Cluster {
     }
     e.cacheable = true;
   }
-  // Writes the message count into a header record (pack_header's field order).
-  void set_header_nmsg(std::uint64_t* header, std::size_t nmsg) const {
-    const Layout& L = lay_;
-    const unsigned at = n_ * L.attempts + L.drops + L.dups + L.crashes + L.partitions, off = at & 63;
-    const std::uint64_t field = (std::uint64_t{1} << L.nmsg) - 1, v = nmsg & field;
+  // Writes a field of `width` bits at bit `at` of a header record (pack_header's field order: each
+  // robot's attempts, drops, dups, crashes, partitions, the message count).
+  static void set_header_field(std::uint64_t* header, unsigned at, unsigned width, std::uint64_t value) {
+    if (width == 0) return;
+    const unsigned off = at & 63;
+    const std::uint64_t field = (std::uint64_t{1} << width) - 1, v = value & field;
     std::uint64_t& lo = header[at >> 6];
     lo = (lo & ~(field << off)) | v << off;
-    if (off + L.nmsg > 64) {  // the field runs into the next word
+    if (off + width > 64) {  // the field runs into the next word
       std::uint64_t& hi = header[(at >> 6) + 1];
-      const unsigned spill = off + L.nmsg - 64;
+      const unsigned spill = off + width - 64;
       hi = (hi & ~((std::uint64_t{1} << spill) - 1)) | v >> (64 - off);
     }
+  }
+  unsigned nmsg_at() const {
+    const Layout& L = lay_;
+    return n_ * L.attempts + L.drops + L.dups + L.crashes + L.partitions;
   }
 
   // ---- Lamport gaps (the wide steps) ------------------------------------------------------------
