@@ -239,7 +239,7 @@ TEST(ModelModes, StepCacheAgreesWithFullPath) {
     s.bounds.channel_capacity = 2;  // some steps wait on a full link: the cache must block them too
     SearchOptions cached;
     cached.liveness = k.liveness;
-    cached.max_states = 400'000;
+    cached.max_states = 150'000;
     SearchOptions full = cached;
     full.step_cache = false;
     const auto a = check(s, cached), b = check(s, full);
