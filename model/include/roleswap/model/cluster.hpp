@@ -390,13 +390,14 @@ class Cluster {
   }
 
   // ---- cached steps -------------------------------------------------------------------------------
-  // A delivery or a timer runs one robot's code, and what that code does is a function of the robot's
-  // record (and durable record) and the message's record alone. The explorer meets the same pair again
-  // and again in different states, so it keeps what the step did (LocalStep) in a cache and builds the
-  // successor's delta and fingerprint from it without copying the World or running the node. The rest
-  // of the state only decides whether the Lamport renaming or the network's merge rule would change
-  // anything; either sends the step down the full path (apply_fingerprinted), as does anything the
-  // cache cannot hold. --check-determinism compares every cached successor with the full path's.
+  // A delivery, a timer or an initiation runs one robot's code, and what that code does is a function
+  // of the robot's record (and durable record) and the message's record (or the proposal) alone. The
+  // explorer meets the same pair again and again in different states, so it keeps what the step did
+  // (LocalStep) in a cache and builds the successor's delta and fingerprint from it without copying the
+  // World or running the node. The rest of the state only decides whether the Lamport renaming or the
+  // network's merge rule would change anything; either sends the step down the full path
+  // (apply_fingerprinted), as does anything the cache cannot hold. Drops and duplications run no node
+  // code and are built on the record directly (apply_network_fault). --check-determinism compares every cached successor with the full path's.
 
   /// What a cached step needs of its parent beyond the record's hashes.
   struct ParentValues {
@@ -481,7 +482,8 @@ class Cluster {
   static bool cacheable_action(const Action& a) {
     return !a.wide && (a.kind == ActionKind::deliver || a.kind == ActionKind::timer || a.kind == ActionKind::initiate);
   }
-  /// apply_fingerprinted() for a delivery or a timer from the cache: the successor's delta (`d`, record
+  /// apply_fingerprinted() for a delivery, timer or initiation from the cache (a drop or duplication
+  /// from the record; `step` stays null): the successor's delta (`d`, record
   /// length `len`) and fingerprint, or blocked, or full_path when the step must take the full path.
   /// `step` is the cached step (for its effects) on ok.
   Cached apply_cached(const World& parent, const std::uint8_t* prec, const RecordHashes& ph, const ParentValues& pv,
