@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
   app.add_flag("--exact", exact, "store whole states instead of fingerprints");
   app.add_flag("--no-liveness", no_liveness, "skip L1/L2 (saves the graph's memory)");
   app.add_flag("--check-determinism", determinism, "re-execute every transition and compare");
-  app.add_flag("--no-step-cache", no_step_cache, "run the node code for every delivery and timer (no cache of local steps; same result, slower)");
+  app.add_flag("--no-step-cache", no_step_cache, "take every step on the full path (no cache of local steps; same result, slower)");
   app.add_option("--seed", seed, "seed of --search random")->capture_default_str();
   app.add_option("--walks", walks, "random walks")->capture_default_str();
   app.add_option("--walk-length", walk_length, "steps per random walk")->capture_default_str();

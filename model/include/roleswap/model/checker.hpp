@@ -66,8 +66,8 @@ struct SearchOptions {
   /// a violation's trace is rebuilt by a second search that logs parents and stops once it has met
   /// every violation the first one found (the search order is deterministic, so it meets the same ones).
   bool compact = false;
-  /// Serve deliveries and timers from the cache of local steps where the cluster allows it
-  /// (Cluster::apply_cached). Off only to compare the two paths (tests/model).
+  /// Serve deliveries, timers, initiations, drops and duplications from the cache of local steps
+  /// where the cluster allows it (Cluster::apply_cached). Off only to compare the two paths.
   bool step_cache = true;
 };
 
@@ -567,43 +567,23 @@ class Checker {
     sc.emitted = static_cast<std::uint8_t>(eff_.out.messages.size());
   }
 
-  // What check_successor() needs of a step the cache served: from the parent's facts and the robot's.
-  void summarise_cached(Successor& sc, const World& w, const typename Cluster<NodeT>::LocalStep& e,
+  // What check_successor() needs of a step the cache served: the parent's facts with the stepping
+  // robot's replaced (`e`; null for a drop or duplication, where no robot changed).
+  void summarise_cached(Successor& sc, const World& w, const typename Cluster<NodeT>::LocalStep* e,
                         std::uint8_t nmsg, bool graph) const {
-    sc.stale_acted = e.stale_acted;
-    sc.commit = e.commit;
-    sc.roles_moved = e.roles_taken & ~initial_roles_[sc.action.robot];
     const RobotId r = sc.action.robot;
-    const RobotFacts f = facts_of(e.after);
-    if (f.role == facts_.holdings[r] && nmsg != 0 && !graph) {
-      // The roles held are the parent's (so is S1's verdict), and a message in flight: not quiet.
-      sc.exclusive = exclusive_;
-      sc.valid_quiet = true;
-      sc.busy = 0;
-    } else {
-      TeamFacts t = facts_;
-      t.set(r, f);
-      t.nmsg = nmsg;
-      sc.exclusive = exclusive_roles(c_.team(), t);
-      sc.valid_quiet = valid_when_quiet(c_.team(), t);
-      sc.busy = graph ? liveness_mask(t) : 0;
-    }
-    sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
-    sc.emitted = e.nfresh;
-  }
-
-  // ... of a drop or duplication served on the cached path: no robot changed.
-  void summarise_network_fault(Successor& sc, std::uint8_t nmsg, bool graph) const {
-    sc.stale_acted = false;
-    sc.commit = false;
-    sc.roles_moved = 0;
     TeamFacts t = facts_;
+    if (e) t.set(r, facts_of(e->after));
     t.nmsg = nmsg;
-    sc.exclusive = exclusive_;
+    sc.stale_acted = e && e->stale_acted;
+    sc.commit = e && e->commit;
+    sc.roles_moved = e ? e->roles_taken & ~initial_roles_[r] : 0;
+    // Roles as the parent's: so is S1's verdict.
+    sc.exclusive = !e || t.holdings[r] == facts_.holdings[r] ? exclusive_ : exclusive_roles(c_.team(), t);
     sc.valid_quiet = valid_when_quiet(c_.team(), t);
     sc.busy = graph ? liveness_mask(t) : 0;
-    sc.label = 0;  // not a protocol step
-    sc.emitted = 0;
+    sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
+    sc.emitted = e ? e->nfresh : 0;
   }
 
   // Before expanding w: what cached steps need of it (see Cluster::apply_cached).
@@ -628,8 +608,7 @@ class Checker {
         case Cluster<NodeT>::Cached::ok:
           built = false;
           ++res_.cached_steps;
-          if (e) summarise_cached(sc, w, *e, d.nmsg, graph);
-          else summarise_network_fault(sc, d.nmsg, graph);
+          summarise_cached(sc, w, e, d.nmsg, graph);
           return StepStatus::ok;
         case Cluster<NodeT>::Cached::full_path: break;
       }

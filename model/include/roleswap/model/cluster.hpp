@@ -374,8 +374,7 @@ class Cluster {
     if (full ? canonical_values(w) : actor_canonical_values(w, eff.actor)) full = true;
     if (!full && prepare_delta(parent, ph, w, a, eff.actor, d, fp)) {
       built = false;
-      len = 8 * (lay_.header_words + n_ * lay_.node_words + (d.durable_too ? n_ * lay_.durable_words : 0) +
-                 std::size_t{d.nmsg} * lay_.msg_words);
+      len = record_length(d.durable_too, d.nmsg);
       return StepStatus::ok;
     }
     normalise_network(w);
@@ -397,7 +396,8 @@ class Cluster {
   // World or running the node. The rest of the state only decides whether the Lamport renaming or the
   // network's merge rule would change anything; either sends the step down the full path
   // (apply_fingerprinted), as does anything the cache cannot hold. Drops and duplications run no node
-  // code and are built on the record directly (apply_network_fault). --check-determinism compares every cached successor with the full path's.
+  // code and are built on the record directly (apply_network_fault). --check-determinism compares
+  // every cached successor with the full path's.
 
   /// What a cached step needs of its parent beyond the record's hashes.
   struct ParentValues {
@@ -411,13 +411,11 @@ class Cluster {
   void parent_values(const World& w, ParentValues& pv) const {
     pv.big = false;
     std::uint64_t node[kMaxRobots], msg[kMaxInFlight];
-    for (RobotId r = 0; r < n_; ++r)
-      node[r] = value_bits(w.node[r], [](const NodeState& s, auto&& f) { node_lamport(s, f); }, pv.big) |
-                value_bits(w.durable[r], [](const Durable& d, auto&& f) { durable_lamport(d, f); }, pv.big);
+    for (RobotId r = 0; r < n_; ++r) node[r] = value_bits(w.node[r], pv.big) | value_bits(w.durable[r], pv.big);
     std::memset(pv.load, 0, std::size_t{n_} * n_);
     for (std::size_t i = 0; i < w.nmsg; ++i) {
       const Message& m = w.net[i].msg;
-      msg[i] = value_bits(m, [](const Message& x, auto&& f) { message_lamport(x, f); }, pv.big);
+      msg[i] = value_bits(m, pv.big);
       pv.load[m.from * n_ + m.to] = static_cast<std::uint8_t>(pv.load[m.from * n_ + m.to] + w.net[i].count);
     }
     // "All but one" by prefix and suffix unions.
@@ -466,7 +464,7 @@ class Cluster {
    public:
     explicit StepCache(std::size_t slots_log2 = 14) : slots_(std::size_t{1} << slots_log2) {}
     LocalStep& slot(std::uint64_t hash) { return slots_[hash >> (64 - log2())]; }
-    std::uint64_t hits = 0, misses = 0;
+    std::uint64_t misses = 0;  ///< steps whose node code ran to fill a slot
    private:
     unsigned log2() const { return static_cast<unsigned>(__builtin_ctzll(slots_.size())); }
     std::vector<LocalStep> slots_;
@@ -501,8 +499,6 @@ class Cluster {
     if (!e.used || !same_words(e.key, key, LocalStep::kKeyWords)) {
       ++cache.misses;
       fill_local_step(e, key, parent, a, durable);
-    } else {
-      ++cache.hits;
     }
     if (!e.cacheable) return Cached::full_path;
     // The Lamport values after the step: canonical already, or the full path renames them.
@@ -536,7 +532,7 @@ class Cluster {
     for (std::size_t k = 0; k < e.nfresh; ++k)
       if (++load[link_of(e.fresh[k])] > spec_.bounds.channel_capacity) return Cached::blocked;
     fp = h;
-    len = 8 * (L.header_words + n_ * L.node_words + (durable ? n_ * L.durable_words : 0) + nmsg * L.msg_words);
+    len = record_length(durable, nmsg);
     step = &e;
     return Cached::ok;
   }
@@ -560,7 +556,7 @@ class Cluster {
     d.durable_too = parent.crashes_left > 0;
     if (!delta_messages(parent.nmsg, ph, a, nullptr, 0, d, h)) return Cached::full_path;
     fp = h;
-    len = 8 * (L.header_words + n_ * L.node_words + (d.durable_too ? n_ * L.durable_words : 0) + nmsg * L.msg_words);
+    len = record_length(d.durable_too, nmsg);
     return Cached::ok;
   }
 
@@ -666,10 +662,7 @@ class Cluster {
       std::memcpy(mk, ph.key[a.arg], 8 * L.msg_words);
       mk[0] &= ~count_mask();
     }
-    // Independent multiplies, one finaliser: a cache slot's hash needs spread, not strength.
-    std::uint64_t kh = 0;
-    for (std::size_t i = 0; i < LocalStep::kKeyWords; ++i) kh += (key[i] ^ (key[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
-    return mix64(kh);
+    return words_hash(key, LocalStep::kKeyWords, 0);
   }
   // A cache miss: runs the robot's code on a copy of its records, as step_plain() and
   // actor_canonical_values() do, and keeps the result if the cache can hold it.
@@ -694,8 +687,7 @@ class Cluster {
     abstract_time(node[r]);
     if (!durable) dur[r] = Durable{};
     bool big = false;
-    e.values = value_bits(node[r], [](const NodeState& s, auto&& f) { node_lamport(s, f); }, big) |
-               value_bits(dur[r], [](const Durable& d, auto&& f) { durable_lamport(d, f); }, big);
+    e.values = value_bits(node[r], big) | value_bits(dur[r], big);
     std::uint64_t bad = 0;
     {
       BitWriter nw{e.node};
@@ -710,7 +702,7 @@ class Cluster {
     e.nfresh = static_cast<std::uint8_t>(eff.out.messages.size());
     for (std::size_t k = 0; k < e.nfresh; ++k) {
       const Message& m = eff.out.messages[k];
-      e.values |= value_bits(m, [](const Message& x, auto&& f) { message_lamport(x, f); }, big);
+      e.values |= value_bits(m, big);
       InFlight f;
       f.msg = m;
       e.fresh[k][1] = 0;
@@ -740,6 +732,11 @@ class Cluster {
       const unsigned spill = off + width - 64;
       hi = (hi & ~((std::uint64_t{1} << spill) - 1)) | v >> (64 - off);
     }
+  }
+  // Bytes of a record with `nmsg` message records (and durable records, if kept).
+  std::size_t record_length(bool durable, std::size_t nmsg) const {
+    const Layout& L = lay_;
+    return 8 * (L.header_words + n_ * L.node_words + (durable ? n_ * L.durable_words : 0) + nmsg * L.msg_words);
   }
   unsigned nmsg_at() const {
     const Layout& L = lay_;
@@ -783,11 +780,20 @@ class Cluster {
     }
     for (std::size_t i = 0; i < w.nmsg; ++i) message_lamport(w.net[i].msg, f);
   }
-  // Bit v set for each value v below 64 that f gives; `big` when one is 64 or more.
-  template <class R, class Each>
-  static std::uint64_t value_bits(const R& rec, Each&& each, bool& big) {
+  // The Lamport values of one record as a bit set (bit v: value v); `big` when one is 64 or more.
+  static std::uint64_t value_bits(const NodeState& s, bool& big) {
+    return bits_of([&](auto&& f) { node_lamport(s, f); }, big);
+  }
+  static std::uint64_t value_bits(const Durable& d, bool& big) {
+    return bits_of([&](auto&& f) { durable_lamport(d, f); }, big);
+  }
+  static std::uint64_t value_bits(const Message& m, bool& big) {
+    return bits_of([&](auto&& f) { message_lamport(m, f); }, big);
+  }
+  template <class Each>
+  static std::uint64_t bits_of(Each&& each, bool& big) {
     std::uint64_t bits = 0;
-    each(rec, [&](std::uint32_t v) {
+    each([&](std::uint32_t v) {
       big = big || v >= 64;
       bits |= std::uint64_t{1} << (v & 63);
     });
@@ -1137,11 +1143,15 @@ class Cluster {
     for (std::size_t i = 0; i < n; ++i) diff |= a[i] ^ b[i];
     return diff == 0;
   }
-  // A cache slot for a record of `n` words (and a small salt).
-  static std::size_t slot_of(const std::uint64_t* words, std::size_t n, std::uint64_t salt, unsigned log2) {
+  // The hash of `n` words and a small salt, for the caches' slots: independent multiplies and one
+  // finaliser (a slot needs spread, not strength).
+  static std::uint64_t words_hash(const std::uint64_t* words, std::size_t n, std::uint64_t salt) {
     std::uint64_t h = salt * 0xD6E8FEB86659FD93ull;
     for (std::size_t i = 0; i < n; ++i) h += (words[i] ^ (words[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
-    return static_cast<std::size_t>(mix64(h) >> (64 - log2));
+    return mix64(h);
+  }
+  static std::size_t slot_of(const std::uint64_t* words, std::size_t n, std::uint64_t salt, unsigned log2) {
+    return static_cast<std::size_t>(words_hash(words, n, salt) >> (64 - log2));
   }
 
   static unsigned bits_for(std::uint64_t max_value) {

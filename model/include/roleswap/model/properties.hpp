@@ -115,7 +115,7 @@ inline TeamFacts facts_of(const World& w) {
 
 /// Quiet (S2): nothing in flight and no robot in an attempt.
 inline bool quiet(const TeamFacts& t) { return t.nmsg == 0 && t.in_attempt == 0; }
-inline bool quiet(const World& w) { return quiet(facts_of(w)); }
+inline bool quiet(const World& w) { return w.nmsg == 0 && quiet(facts_of(w)); }
 inline bool repair_pending(const World& w) { return facts_of(w).repair_pending != 0; }
 
 /// S1 on one state.
@@ -129,7 +129,7 @@ inline bool valid_when_quiet(const TeamConfig& cfg, const TeamFacts& t) {
 }
 template <class NodeT>
 bool valid_when_quiet(const Cluster<NodeT>& c, const World& w) {
-  return valid_when_quiet(c.team(), facts_of(w));
+  return w.nmsg != 0 || valid_when_quiet(c.team(), facts_of(w));  // (a message in flight: not quiet)
 }
 
 /// A robot is busy when it is in any phase but idle (locked, released, initiating, backing off).
