@@ -38,7 +38,8 @@ ClusterSpec base(Variant v, std::uint8_t retries, bool fifo) {
   return s;
 }
 
-void run_explorer(benchmark::State& st, const ClusterSpec& spec, bool compact, bool step_cache = true) {
+void run_explorer(benchmark::State& st, const ClusterSpec& spec, bool compact, bool step_cache = true,
+                  std::size_t workers = 1) {
   const Cluster<Node> c(spec);
   SearchResult r;
   for (auto _ : st) {
@@ -46,6 +47,7 @@ void run_explorer(benchmark::State& st, const ClusterSpec& spec, bool compact, b
     opt.liveness = false;
     opt.compact = compact;
     opt.step_cache = step_cache;
+    opt.workers = workers;
     r = Checker<Node>(c, opt).run();
     benchmark::DoNotOptimize(r.states);
   }
@@ -74,6 +76,14 @@ void BM_ExplorerLargest(benchmark::State& st) {
   run_explorer(st, base(Variant::hardened, 1, false), st.range(0) != 0, st.range(1) != 0);
 }
 BENCHMARK(BM_ExplorerLargest)->Args({1, 1})->Args({1, 0})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
+
+// The same configuration expanded by 1 and 2 workers (roleswap-check --workers N): compare the wall
+// rate, states_per_s (states_per_cpu_s adds up every thread's CPU time).
+void BM_ExplorerParallel(benchmark::State& st) {
+  run_explorer(st, base(Variant::hardened, 1, false), true, true, static_cast<std::size_t>(st.range(0)));
+}
+BENCHMARK(BM_ExplorerParallel)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->UseRealTime()
     ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
 
 double children_cpu_seconds() {

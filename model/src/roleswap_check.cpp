@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
   std::string proposals = "all";
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
   std::uint32_t walk_length = 400;
+  std::size_t workers = 1;
 
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback")->capture_default_str();
   app.add_option("--robots", robots, "team size N (" + range_text(flag_limit("--robots")) + ")")->capture_default_str();
@@ -108,6 +109,10 @@ int main(int argc, char** argv) {
   app.add_flag("--exact", exact, "store whole states instead of fingerprints");
   app.add_flag("--no-liveness", no_liveness, "skip L1/L2 (saves the graph's memory)");
   app.add_flag("--check-determinism", determinism, "re-execute every transition and compare");
+  app.add_option("--workers", workers,
+                 "threads expanding breadth-first states in parallel (1..256; the result is the same for any number)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{256}))
+      ->capture_default_str();
   app.add_flag("--no-step-cache", no_step_cache, "take every step on the full path (no cache of local steps; same result, slower)");
   app.add_option("--seed", seed, "seed of --search random")->capture_default_str();
   app.add_option("--walks", walks, "random walks")->capture_default_str();
@@ -249,6 +254,9 @@ int main(int argc, char** argv) {
     opt.stop_at_first = stop_at_first;
     opt.compact = compact;
     opt.step_cache = !no_step_cache;
+    opt.workers = workers;
+    if (workers > 1 && opt.search != SearchKind::bfs)
+      throw std::invalid_argument("--workers applies to --search bfs only (depth-first and random search run on one thread)");
     if (compact && exact) throw std::invalid_argument("--compact and --exact exclude each other");
     const std::string err = check_spec(spec);
     if (!err.empty()) throw std::invalid_argument(err);
@@ -266,7 +274,8 @@ int main(int argc, char** argv) {
   const Bounds& b = spec.bounds;
   std::ostringstream human;
   human << "roleswap-check  variant " << to_string(t.variant) << "  robots " << int{t.robots} << "  roles " << int{t.roles}
-        << "  timing " << to_string(b.timing) << "  search " << to_string(opt.search) << (spec.symmetry ? " +symmetry" : "")
+        << "  timing " << to_string(b.timing) << "  search " << to_string(opt.search)
+        << (opt.workers > 1 ? "  workers " + std::to_string(opt.workers) : std::string()) << (spec.symmetry ? " +symmetry" : "")
         << (opt.exact ? " exact" : " fingerprints") << "\n  bounds: attempts " << int{b.attempts} << "  drop " << int{b.drops}
         << "  dup " << int{b.dups} << "  crash " << int{b.crashes} << "  partitions " << int{b.partitions}
         << (b.fifo ? "  fifo" : "") << "  channel capacity " << int{b.channel_capacity} << "  proposals " << cluster.proposals().size()
@@ -291,6 +300,7 @@ int main(int argc, char** argv) {
   report.erase("proposals");
   report["proposals"] = cluster.proposals().size();
   report["search"] = to_string(opt.search);
+  report["workers"] = opt.workers;
   report["exact"] = opt.exact;
   report["max_states"] = opt.max_states;
   report["verdict"] = to_string(res.verdict);

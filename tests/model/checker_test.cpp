@@ -264,6 +264,65 @@ TEST(ModelModes, StepCacheAgreesWithFullPath) {
   }
 }
 
+TEST(ModelModes, ParallelSearchIsTheSequentialOne) {
+  // Breadth-first search with several workers expands states in parallel but looks them up in
+  // frontier order: every count, verdict and trace must be the one-thread search's, also when a
+  // bound or the first violation stops it in the middle of a round, in compaction mode (whose traces
+  // come from a second search), in exact mode, with the liveness graph and with --check-determinism.
+  struct Case {
+    Variant v;
+    std::uint8_t drops, dups, crashes;
+    std::uint32_t initiators;
+    bool liveness, compact, exact, determinism, stop_at_first, fifo;
+    std::uint64_t max_states;
+  };
+  for (const Case& k : {Case{Variant::hardened, 1, 1, 0, 1, true, false, false, false, false, false, 0},
+                        Case{Variant::hardened, 0, 0, 1, 3, false, true, false, false, false, false, 30'001},
+                        Case{Variant::paper_resend, 1, 0, 0, 3, true, false, false, false, false, false, 0},
+                        Case{Variant::paper_rollback, 0, 1, 0, 1, false, true, false, false, false, true, 0},
+                        Case{Variant::paper_rollback, 1, 0, 0, 3, false, false, false, false, true, false, 0},
+                        Case{Variant::hardened, 1, 0, 0, 1, false, false, true, true, false, false, 20'000}}) {
+    ClusterSpec s = small(k.v, k.v == Variant::hardened && k.crashes ? 2 : 3, k.initiators);
+    s.bounds.drops = k.drops;
+    s.bounds.dups = k.dups;
+    s.bounds.crashes = k.crashes;
+    s.bounds.fifo = k.fifo;
+    SearchOptions one;
+    one.liveness = k.liveness;
+    one.compact = k.compact;
+    one.exact = k.exact;
+    one.check_determinism = k.determinism;
+    one.stop_at_first = k.stop_at_first;
+    one.max_states = k.max_states ? k.max_states : 60'000;
+    const auto a = check(s, one);
+    for (std::size_t workers : {2, 3}) {
+      SearchOptions many = one;
+      many.workers = workers;
+      const auto b = check(s, many);
+      const std::string what = std::string(to_string(k.v)) + " workers " + std::to_string(workers);
+      EXPECT_EQ(a.complete, b.complete) << what;
+      EXPECT_EQ(a.states, b.states) << what;
+      EXPECT_EQ(a.transitions, b.transitions) << what;
+      EXPECT_EQ(a.cached_steps, b.cached_steps) << what;
+      EXPECT_EQ(a.blocked, b.blocked) << what;
+      EXPECT_EQ(a.depth, b.depth) << what;
+      EXPECT_EQ(a.edges, b.edges) << what;
+      EXPECT_EQ(a.trace_rebuild_states, b.trace_rebuild_states) << what;
+      EXPECT_EQ(a.collision_probability, b.collision_probability) << what;
+      EXPECT_EQ(a.verdict, b.verdict) << what;
+      for (const PropertyOutcome& o : a.properties) {
+        const PropertyOutcome* other = b.find(o.property);
+        ASSERT_TRUE(other);
+        EXPECT_EQ(o.verdict, other->verdict) << what << " " << to_string(o.property);
+        EXPECT_EQ(o.witness.has_value(), other->witness.has_value()) << what << " " << to_string(o.property);
+        if (o.witness && other->witness) {
+          EXPECT_EQ(o.witness->steps, other->witness->steps) << what << " " << to_string(o.property);
+        }
+      }
+    }
+  }
+}
+
 TEST(ModelModes, CompactionKeepsCountsVerdictsAndTraces) {
   for (Variant v : {Variant::hardened, Variant::paper_resend, Variant::paper_rollback}) {
     ClusterSpec s = small(v, 3);

@@ -97,4 +97,17 @@ import json, sys
 a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 if a["states"] != b["states"] or b["variant"] != "hardened": print("FAIL: flag over file differs", a["states"], b["states"]); sys.exit(1)
 PY
+# --workers: the parallel search reports the sequential one's counts and trace; bad values are refused.
+expect 1 --variant paper-resend "${small[@]}" --workers 2 --json "$dir/paper2.json"
+python3 - "$dir/paper.json" "$dir/paper2.json" <<'PY' || fail=1
+import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+same = ("states", "transitions", "depth", "verdict", "cached_steps")
+if any(a[k] != b[k] for k in same) or a["violations"][0]["trace"] != b["violations"][0]["trace"] or b["workers"] != 2:
+    print("FAIL: --workers 2 differs from --workers 1"); sys.exit(1)
+PY
+expect 2 --workers 0
+expect 2 --workers 257
+expect 2 --workers 2 --search dfs
+grep -q -- "--workers applies to --search bfs only" "$dir/err.txt" || { echo "FAIL: --workers with dfs"; cat "$dir/err.txt"; fail=1; }
 exit $fail

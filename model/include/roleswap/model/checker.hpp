@@ -7,6 +7,11 @@
 #include <absl/container/flat_hash_map.h>
 #include <absl/container/flat_hash_set.h>
 #include <sys/mman.h>
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
+#include <tbb/task_arena.h>
 #include <xxhash.h>
 
 #include <chrono>
@@ -69,6 +74,9 @@ struct SearchOptions {
   /// Serve deliveries, timers, initiations, drops and duplications from the cache of local steps
   /// where the cluster allows it (Cluster::apply_cached). Off only to compare the two paths.
   bool step_cache = true;
+  /// Threads that expand breadth-first states in parallel (1 = sequential; other searches always run
+  /// on one). The result (states, order, counts, traces) is the same for any number.
+  std::size_t workers = 1;
 };
 
 /// A path from the initial state as action indices (the n-th enabled action, in for_each_action
@@ -368,6 +376,11 @@ class Checker {
     init_outcomes();
     compact_ = opt_.compact && !opt_.exact && opt_.search != SearchKind::random;
     use_cache_ = opt_.step_cache && c_.caches_steps();
+    // Only breadth-first search expands states in parallel (depth-first and random order depend on
+    // each step's outcome at once).
+    const std::size_t workers = opt_.search == SearchKind::bfs ? std::max<std::size_t>(1, opt_.workers) : 1;
+    scratch_.clear();
+    for (std::size_t k = 0; k < workers; ++k) scratch_.push_back(std::make_unique<Scratch>());
     const bool graph = opt_.liveness && !compact_ && opt_.search != SearchKind::random && !c_.spec().symmetry;
     if (opt_.search == SearchKind::random) {
       random_walks();
@@ -413,6 +426,22 @@ class Checker {
   }
 
  private:
+  // What expanding one state needs for itself: the step's scratch, the caches, and the expanded
+  // state's hashes, values and facts. One per search thread, so that nothing a step writes is shared.
+  struct Scratch {
+    World w, next;
+    StepEffects eff;
+    typename Cluster<NodeT>::RecordHashes hashes;   ///< of the state being expanded
+    typename Cluster<NodeT>::StepCache cache;        ///< the cache of local steps
+    typename Cluster<NodeT>::ParentValues values;    ///< what cached steps need of the expanded state
+    TeamFacts facts;
+    bool exclusive = true;                           ///< S1 on the state being expanded
+    typename Cluster<NodeT>::DecodeCache decoded;    ///< decoded node and message records
+    std::vector<std::uint8_t> buf;                   ///< --check-determinism's re-executed records
+  };
+  /// States per worker taken off the BFS frontier at once (a round: expanded, then looked up in order).
+  static constexpr std::size_t kRoundPerWorker = 128;
+
   // ---- bookkeeping --------------------------------------------------------------------------------
 
   void init_outcomes() {
@@ -495,18 +524,19 @@ class Checker {
   void expand(const World& w, std::uint32_t id, Sink&& sink) {
     std::uint16_t k = 0;
     std::size_t protocol_steps = 0, blocked_protocol = 0;
+    Scratch& s = *scratch_[0];
     c_.for_each_action(w, [&](const Action& a) {
       const std::uint16_t index = k++;
-      next_.assign(w);
-      const StepStatus st = c_.apply(next_, a, eff_);
+      s.next.assign(w);
+      const StepStatus st = c_.apply(s.next, a, s.eff);
       if (st == StepStatus::blocked) {
         ++res_.blocked;
         if (a.is_protocol_step()) ++blocked_protocol;
         return;
       }
       if (a.is_protocol_step()) ++protocol_steps;
-      if (opt_.check_determinism) check_determinism(w, a, id, index);
-      sink(index, a, next_, eff_);
+      if (opt_.check_determinism) check_determinism(s, w, a, id, index);
+      sink(index, a, s.next, s.eff);
     });
     if (protocol_steps == 0 && busy_mask(w) != 0 && !violated(Property::deadlock)) {
       Path p = walk_ ? *walk_ : path_to(id);
@@ -516,14 +546,14 @@ class Checker {
     }
   }
 
-  void check_determinism(const World& w, const Action& a, std::uint32_t id, std::uint16_t index) {
+  void check_determinism(Scratch& s, const World& w, const Action& a, std::uint32_t id, std::uint16_t index) {
     World again;
     again.assign(w);
     StepEffects eff2;
     c_.apply(again, a, eff2);
-    std::size_t l1 = c_.encode(next_, buf_.data());
-    std::size_t l2 = c_.encode(again, buf2_.data());
-    if (l1 != l2 || std::memcmp(buf_.data(), buf2_.data(), l1) != 0 || eff2.out.messages.size() != eff_.out.messages.size())
+    std::size_t l1 = c_.encode(s.next, buf_.data());
+    std::size_t l2 = c_.encode(again, s.buf.data());
+    if (l1 != l2 || std::memcmp(buf_.data(), s.buf.data(), l1) != 0 || eff2.out.messages.size() != s.eff.out.messages.size())
       report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
   }
 
@@ -537,6 +567,7 @@ class Checker {
 
   // ---- exhaustive search ----------------------------------------------------------------------------
 
+
   // One successor of the state being expanded, kept until the whole batch is looked up (so that the
   // fingerprint table's cache misses overlap: every slot is prefetched before the first insert).
   struct Successor {
@@ -549,37 +580,39 @@ class Checker {
     std::uint32_t roles_moved;
     std::uint32_t label;  ///< graph: the fairness label of a protocol step
     bool stale_acted, commit, exclusive, valid_quiet;
+    bool cached;             ///< served by the cache of local steps
+    bool nondeterministic;   ///< --check-determinism: re-executing the step gave another successor
     std::uint8_t emitted;  ///< messages the step sent (--check-determinism compares them)
   };
 
-  // What check_successor() needs of the step just taken from w (next_, eff_).
-  void summarise(Successor& sc, const World& w, bool graph) const {
-    sc.stale_acted = eff_.stale_acted;
-    for (const Event& e : eff_.out.events) {
+  // What check_successor() needs of the step just taken from w (s.next, s.eff).
+  void summarise(const Scratch& s, Successor& sc, const World& w, bool graph) const {
+    sc.stale_acted = s.eff.stale_acted;
+    for (const Event& e : s.eff.out.events) {
       if (e.kind == EventKind::swap_committed) sc.commit = true;
-      if (e.kind == EventKind::role_taken && e.role < 32 && initial_holder_[e.role] != eff_.actor)
+      if (e.kind == EventKind::role_taken && e.role < 32 && initial_holder_[e.role] != s.eff.actor)
         sc.roles_moved |= 1u << e.role;
     }
-    sc.exclusive = exclusive_roles(c_.team(), next_);
-    sc.valid_quiet = valid_when_quiet(c_, next_);
-    sc.busy = graph ? liveness_mask(next_) : 0;
+    sc.exclusive = exclusive_roles(c_.team(), s.next);
+    sc.valid_quiet = valid_when_quiet(c_, s.next);
+    sc.busy = graph ? liveness_mask(s.next) : 0;
     sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
-    sc.emitted = static_cast<std::uint8_t>(eff_.out.messages.size());
+    sc.emitted = static_cast<std::uint8_t>(s.eff.out.messages.size());
   }
 
   // What check_successor() needs of a step the cache served: the parent's facts with the stepping
   // robot's replaced (`e`; null for a drop or duplication, where no robot changed).
-  void summarise_cached(Successor& sc, const World& w, const typename Cluster<NodeT>::LocalStep* e,
+  void summarise_cached(const Scratch& s, Successor& sc, const World& w, const typename Cluster<NodeT>::LocalStep* e,
                         std::uint8_t nmsg, bool graph) const {
     const RobotId r = sc.action.robot;
-    TeamFacts t = facts_;
+    TeamFacts t = s.facts;
     if (e) t.set(r, facts_of(e->after));
     t.nmsg = nmsg;
     sc.stale_acted = e && e->stale_acted;
     sc.commit = e && e->commit;
     sc.roles_moved = e ? e->roles_taken & ~initial_roles_[r] : 0;
     // Roles as the parent's: so is S1's verdict.
-    sc.exclusive = !e || t.holdings[r] == facts_.holdings[r] ? exclusive_ : exclusive_roles(c_.team(), t);
+    sc.exclusive = !e || t.holdings[r] == s.facts.holdings[r] ? s.exclusive : exclusive_roles(c_.team(), t);
     sc.valid_quiet = valid_when_quiet(c_.team(), t);
     sc.busy = graph ? liveness_mask(t) : 0;
     sc.label = graph && sc.action.is_protocol_step() ? label_of(w, sc.action) : 0;
@@ -587,36 +620,36 @@ class Checker {
   }
 
   // Before expanding w: what cached steps need of it (see Cluster::apply_cached).
-  void prepare_expansion(const World& w) {
+  void prepare_expansion(Scratch& s, const World& w) const {
     if (!use_cache_) return;
-    c_.parent_values(w, values_);
-    facts_ = facts_of(w);
-    exclusive_ = exclusive_roles(c_.team(), facts_);
+    c_.parent_values(w, s.values);
+    s.facts = facts_of(w);
+    s.exclusive = exclusive_roles(c_.team(), s.facts);
   }
 
   // One successor of w (record prec, hashes h): from the cache of local steps where it can serve the
   // step, else the full path (apply_fingerprinted). Fills the fingerprint, the record (`built`) or the
   // delta, and the summary.
-  StepStatus successor(const World& w, const std::uint8_t* prec, const typename Cluster<NodeT>::RecordHashes& h,
+  StepStatus successor(Scratch& s, const World& w, const std::uint8_t* prec, const typename Cluster<NodeT>::RecordHashes& h,
                        typename Cluster<NodeT>::Delta& d, std::uint8_t* out, std::size_t& len, bool& built,
-                       std::uint64_t& fp, Successor& sc, bool graph) {
+                       std::uint64_t& fp, Successor& sc, bool graph) const {
     const Action& a = sc.action;
     if (use_cache_) {
       const typename Cluster<NodeT>::LocalStep* e = nullptr;
-      switch (c_.apply_cached(w, prec, h, values_, a, cache_, d, len, fp, e)) {
+      switch (c_.apply_cached(w, prec, h, s.values, a, s.cache, d, len, fp, e)) {
         case Cluster<NodeT>::Cached::blocked: return StepStatus::blocked;
         case Cluster<NodeT>::Cached::ok:
           built = false;
-          ++res_.cached_steps;
-          summarise_cached(sc, w, e, d.nmsg, graph);
+          sc.cached = true;
+          summarise_cached(s, sc, w, e, d.nmsg, graph);
           return StepStatus::ok;
         case Cluster<NodeT>::Cached::full_path: break;
       }
     }
-    next_.assign(w);
-    if (c_.apply_fingerprinted(w, h, next_, a, eff_, d, out, len, built, fp) == StepStatus::blocked)
+    s.next.assign(w);
+    if (c_.apply_fingerprinted(w, h, s.next, a, s.eff, d, out, len, built, fp) == StepStatus::blocked)
       return StepStatus::blocked;
-    summarise(sc, w, graph);
+    summarise(s, sc, w, graph);
     return StepStatus::ok;
   }
 
@@ -643,24 +676,24 @@ class Checker {
   }
 
   // --check-determinism on the fast path: the step again gives the same record, and the reference path
-  // (apply + encode) gives it too (which also checks the explorer's incremental encoding).
-  void check_determinism_fast(const World& w, const std::uint8_t* prec, const Action& a, std::uint32_t id,
-                              std::uint16_t index, const std::uint8_t* rec, std::size_t len, std::uint64_t fp,
-                              std::size_t emitted) {
+  // (apply + encode) gives it too (which also checks the explorer's incremental encoding). Reports
+  // nothing (it may run on a worker thread): the caller reports a false.
+  bool deterministic_fast(Scratch& s, const World& w, const std::uint8_t* prec, const Action& a,
+                          const std::uint8_t* rec, std::size_t len, std::uint64_t fp, std::size_t emitted) const {
     World again;
     again.assign(w);
     StepEffects eff2;
     std::size_t len2 = 0;
-    c_.apply_encoded(w, prec, again, a, eff2, buf2_.data(), len2);
-    bool same = len2 == len && std::memcmp(buf2_.data(), rec, len) == 0 && eff2.out.messages.size() == emitted;
+    c_.apply_encoded(w, prec, again, a, eff2, s.buf.data(), len2);
+    bool same = len2 == len && std::memcmp(s.buf.data(), rec, len) == 0 && eff2.out.messages.size() == emitted;
     World ref;
     ref.assign(w);
     StepEffects eff3;
     c_.apply(ref, a, eff3);
-    const std::size_t len3 = c_.encode(ref, buf2_.data());
-    same = same && len3 == len && std::memcmp(buf2_.data(), rec, len) == 0;
-    same = same && c_.fingerprint(buf2_.data()) == fp;  // the incremental fingerprint is the record's
-    if (!same) report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
+    const std::size_t len3 = c_.encode(ref, s.buf.data());
+    same = same && len3 == len && std::memcmp(s.buf.data(), rec, len) == 0;
+    same = same && c_.fingerprint(s.buf.data()) == fp;  // the incremental fingerprint is the record's
+    return same;
   }
 
   // The successors of one expanded state, fingerprinted (their table slots prefetched) before any is
@@ -681,13 +714,9 @@ class Checker {
     detail::Visited visited(mode);
     const std::size_t maxlen = c_.max_encoded_size();
     buf_.resize(maxlen + 16);
-    buf2_.resize(maxlen + 16);
+    for (auto& sp : scratch_) sp->buf.resize(maxlen + 16);
     const bool lifo = opt_.search == SearchKind::dfs;
     const bool exact = mode == detail::Visited::Mode::exact;
-    // BFS looks a batch up only after the next state's batch is built, so that the prefetches have a
-    // whole expansion's time to arrive (the table is far bigger than the caches). DFS's order depends on
-    // each lookup at once, and --check-determinism reports as it builds.
-    const bool pipelined = !lifo && !opt_.check_determinism;
     // BFS frontier records: [u32: total length (12 bits) | depth (20 bits)][u32 id][encoding], in one
     // FIFO. A depth beyond kMaxDepth (only time-passing loops get near it) stays at kMaxDepth and the
     // result says so.
@@ -737,20 +766,21 @@ class Checker {
 
     std::uint64_t lookups = 0;
     auto last_progress = start_;
-    World w;
-    Batch batches[2];
-    Batch* building = &batches[0];
-    Batch* pending = nullptr;  // built, not yet looked up
     bool stopped = false;
 
-    // Every successor of the state in `prec` (decoded in w): step, fingerprint, prefetch its slot.
-    auto build = [&](Batch& bt, const std::uint8_t* prec, std::size_t prec_len) {
+    const std::size_t workers = scratch_.size();
+    const bool parallel = workers > 1;
+    // Every successor of the state in bt.prec: decode, step, fingerprint (sequential: prefetch its
+    // slot). Writes only `s` and `bt`, so that workers run it while the main thread looks batches up.
+    auto build = [&](Scratch& s, Batch& bt) {
       bt.succs.clear();
       bt.used = 0;
       bt.blocked = 0;
-      bt.prec.assign(prec, prec + prec_len);  // kept: the records of new successors are built from it later
-      c_.hash_record(prec, hashes_);
-      prepare_expansion(w);
+      const std::uint8_t* prec = bt.prec.data();
+      World& w = s.w;
+      c_.decode(prec, w, s.decoded);
+      c_.hash_record(prec, s.hashes);
+      prepare_expansion(s, w);
       std::uint16_t k = 0;
       std::size_t protocol_steps = 0, blocked_protocol = 0;
       c_.for_each_action(w, [&](const Action& a) {
@@ -765,7 +795,7 @@ class Checker {
         Successor sc{};
         sc.action = a;
         sc.index = index;
-        if (successor(w, prec, hashes_, delta, out, len, built, fp, sc, graph) == StepStatus::blocked) {
+        if (successor(s, w, prec, s.hashes, delta, out, len, built, fp, sc, graph) == StepStatus::blocked) {
           ++bt.blocked;
           if (a.is_protocol_step()) ++blocked_protocol;
           return;
@@ -775,10 +805,10 @@ class Checker {
         sc.len = static_cast<std::uint32_t>(len);
         sc.built = built;
         sc.fp = fp;
-        visited.prefetch(sc.fp);
+        if (!parallel) visited.prefetch(sc.fp);  // (parallel: the table may be growing meanwhile; flush prefetches)
         if (opt_.check_determinism) {
           if (!built) c_.assemble(prec, delta, out);
-          check_determinism_fast(w, prec, a, bt.id, index, out, len, fp, sc.emitted);
+          sc.nondeterministic = !deterministic_fast(s, w, prec, a, out, len, fp, sc.emitted);
         }
         if (built) bt.used += len;
         bt.succs.push_back(sc);
@@ -835,8 +865,11 @@ class Checker {
       const std::uint8_t* prec = bt.prec.data();
       for (std::size_t i = 0; i < bt.succs.size(); ++i) {
         const Successor& sc = bt.succs[i];
+        if (sc.nondeterministic)
+          report(Property::determinism, current_path(bt.id, sc.index), "re-executing the step gave another successor");
         ++res_.transitions;
         ++lookups;
+        if (sc.cached) ++res_.cached_steps;
         const std::uint8_t* b = bt.arena.data() + sc.off;
         if (!sc.built && exact) {  // exact mode stores whole records: build it now
           c_.assemble(prec, bt.deltas[i], buf_.data());
@@ -877,13 +910,14 @@ class Checker {
       const std::size_t level = path.size() - 1;
       if (level < kDecodedLevels && levels.size() <= level) levels.push_back(std::make_unique<Decoded>());
       Decoded& dc = level < kDecodedLevels ? *levels[level] : deep;
+      Scratch& s = *scratch_[0];
       if (dc.id != f.id) {
-        c_.decode(prec, dc.w, decoded_);
+        c_.decode(prec, dc.w, s.decoded);
         c_.hash_record(prec, dc.h);
         dc.id = f.id;
       }
       const World& here = dc.w;
-      prepare_expansion(here);
+      prepare_expansion(s, here);
       if (level > res_.depth) res_.depth = level;
       bool entered = false;
       std::uint32_t child_id = 0;
@@ -899,7 +933,7 @@ class Checker {
         Successor sc{};
         sc.action = a;
         sc.index = index;
-        if (successor(here, prec, dc.h, delta, child.data(), len, built, fp, sc, graph) == StepStatus::blocked) {
+        if (successor(s, here, prec, dc.h, delta, child.data(), len, built, fp, sc, graph) == StepStatus::blocked) {
           ++res_.blocked;
           if (a.is_protocol_step()) ++f.blocked_protocol;
           return;
@@ -909,9 +943,11 @@ class Checker {
           c_.assemble(prec, delta, child.data());
           built = true;
         }
-        if (opt_.check_determinism) check_determinism_fast(here, prec, a, f.id, index, child.data(), len, fp, sc.emitted);
+        if (opt_.check_determinism && !deterministic_fast(s, here, prec, a, child.data(), len, fp, sc.emitted))
+          report(Property::determinism, current_path(f.id, index), "re-executing the step gave another successor");
         ++res_.transitions;
         ++lookups;
+        if (sc.cached) ++res_.cached_steps;
         const auto [sid, inserted] = visited.insert(child.data(), len, fp, static_cast<std::uint32_t>(states));
         if (inserted) {
           ++states;
@@ -941,36 +977,66 @@ class Checker {
       }
       check_bounds();
     }
+    // BFS in rounds of up to kRoundPerWorker states per worker taken off the queue at once. With
+    // several workers, the next round is expanded (in parallel) while the main thread looks the current
+    // one's batches up and queues their new states. Batches are looked up strictly in the order their
+    // states left the queue, so the states found, their order, every count and every "first" and
+    // "shortest" are the sequential search's whatever the number of workers.
+    std::vector<Batch> rounds[2];
+    rounds[0].resize(kRoundPerWorker * workers);
+    rounds[1].resize(kRoundPerWorker * workers);
+    auto take = [&](std::vector<Batch>& r) {
+      const std::size_t n = std::min(queue.size(), r.size());
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint8_t* rec = queue.pop();
+        std::uint32_t head;
+        std::memcpy(&head, rec, 4);
+        const std::uint32_t total = head & Q::kLengthMask;
+        r[i].depth = head >> Q::kLengthBits;
+        std::memcpy(&r[i].id, rec + 4, 4);
+        r[i].prec.assign(rec + kHead, rec + total);  // kept: new successors' records are built from it
+      }
+      return n;
+    };
+    auto build_all = [&](std::vector<Batch>& r, std::size_t n) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4), [&](const tbb::blocked_range<std::size_t>& range) {
+        Scratch& s = *scratch_[static_cast<std::size_t>(tbb::this_task_arena::current_thread_index())];
+        for (std::size_t i = range.begin(); i != range.end(); ++i) build(s, r[i]);
+      });
+    };
+    std::optional<tbb::global_control> threads;  // TBB's default allows one thread per core
+    std::optional<tbb::task_arena> arena;
+    tbb::task_group expanding;
+    if (parallel) {
+      threads.emplace(tbb::global_control::max_allowed_parallelism, workers);
+      arena.emplace(static_cast<int>(workers));
+    }
+    std::size_t cur = 0, ncur = 0;
     while (!lifo && !stopped) {
-      const std::uint8_t* rec;
-      if (queue.empty()) {
-        if (!pending) break;
-        flush(*pending);  // its new states refill the queue
-        pending = nullptr;
-        continue;
+      if (ncur == 0) {
+        ncur = take(rounds[cur]);
+        if (ncur == 0) break;
+        if (parallel) arena->execute([&] { build_all(rounds[cur], ncur); });
+        else
+          for (std::size_t i = 0; i < ncur; ++i) build(*scratch_[0], rounds[cur][i]);
       }
-      rec = queue.pop();
-      std::uint32_t head;
-      std::memcpy(&head, rec, 4);
-      const std::uint32_t total = head & Q::kLengthMask;
-      building->depth = head >> Q::kLengthBits;
-      std::memcpy(&building->id, rec + 4, 4);
-      const std::uint8_t* prec = rec + kHead;
-      c_.decode(prec, w, decoded_);
-      build(*building, prec, total - kHead);
-      if (!pipelined) {
-        flush(*building);
-        continue;
+      std::vector<Batch>& now = rounds[cur];
+      std::vector<Batch>& ahead = rounds[1 - cur];
+      const std::size_t nahead = parallel ? take(ahead) : 0;  // already queued: they follow `now` in order
+      if (nahead) arena->execute([&] { expanding.run([&] { build_all(ahead, nahead); }); });
+      for (std::size_t i = 0; i < ncur && !stopped; ++i) {
+        // Workers did not prefetch (see build): fetch the next batch's slots while this one is looked up.
+        if (parallel && i + 1 < ncur)
+          for (const Successor& sc : now[i + 1].succs) visited.prefetch(sc.fp);
+        flush(now[i]);
       }
-      // BFS: this batch's prefetches get the next expansion's time to arrive. The order of insertion
-      // is unchanged: the state just expanded was in the queue before the pending batch's new states.
-      if (pending) flush(*pending);
-      pending = building;
-      building = building == &batches[0] ? &batches[1] : &batches[0];
+      if (nahead) arena->execute([&] { expanding.wait(); });  // also when stopped: it uses `ahead`
+      cur = 1 - cur;
+      ncur = nahead;
     }
     res_.complete = !stopped;
     res_.states = states;
-    res_.step_cache_misses = cache_.misses;
+    for (const auto& sp : scratch_) res_.step_cache_misses += sp->cache.misses;
     res_.visited_bytes = static_cast<double>(visited.memory_bytes());
     if (mode != detail::Visited::Mode::exact) {
       // TLC's estimate: each lookup that found a "visited" state could have met a different state with
@@ -1021,7 +1087,7 @@ class Checker {
     SplitMix64 rng(opt_.seed);
     absl::flat_hash_set<std::uint64_t> seen;
     buf_.resize(c_.max_encoded_size() + 16);
-    buf2_.resize(c_.max_encoded_size() + 16);
+    scratch_[0]->buf.resize(c_.max_encoded_size() + 16);
     Path walk;
     walk_ = &walk;
     std::vector<std::pair<std::uint16_t, Action>> options;
@@ -1306,18 +1372,10 @@ class Checker {
   std::vector<std::uint64_t> offsets_;
   std::vector<std::uint32_t> index_, low_;
   std::vector<std::uint8_t> on_stack_, in_;
-  std::vector<std::uint8_t> buf_, buf2_;
-  typename Cluster<NodeT>::RecordHashes hashes_;          ///< of the state being expanded
-  // The cache of local steps, and what it needs of the state being expanded.
-  bool use_cache_ = false;
-  typename Cluster<NodeT>::StepCache cache_;
-  typename Cluster<NodeT>::ParentValues values_;
-  TeamFacts facts_;
-  bool exclusive_ = true;  ///< S1 on the state being expanded
-  typename Cluster<NodeT>::DecodeCache decoded_;  ///< decoded node and message records
+  std::vector<std::uint8_t> buf_;
+  bool use_cache_ = false;  ///< steps go through the cache of local steps where it can serve them
+  std::vector<std::unique_ptr<Scratch>> scratch_;  ///< one per search thread; [0] also the sequential parts'
   std::array<std::uint32_t, kMaxRobots> initial_roles_{};  ///< roles (below 32) each robot holds at start
-  World next_;
-  StepEffects eff_;
   Path* walk_ = nullptr;
   bool commit_seen_ = false;
   Path commit_path_;
