@@ -439,8 +439,11 @@ class Checker {
     typename Cluster<NodeT>::DecodeCache decoded;    ///< decoded node and message records
     std::vector<std::uint8_t> buf;                   ///< --check-determinism's re-executed records
   };
-  /// States per worker taken off the BFS frontier at once (a round: expanded, then looked up in order).
-  static constexpr std::size_t kRoundPerWorker = 128;
+  /// States taken off the BFS frontier at once (a round: expanded, then looked up in order), per
+  /// worker when there are several. One thread gains most from short rounds (the round's successors
+  /// stay in the cache); workers need long ones to share the work (roleswap-check runs of the large
+  /// configuration, docs/verification.md).
+  static constexpr std::size_t kRoundSequential = 8, kRoundPerWorker = 128;
 
   // ---- bookkeeping --------------------------------------------------------------------------------
 
@@ -977,14 +980,15 @@ class Checker {
       }
       check_bounds();
     }
-    // BFS in rounds of up to kRoundPerWorker states per worker taken off the queue at once. With
-    // several workers, the next round is expanded (in parallel) while the main thread looks the current
-    // one's batches up and queues their new states. Batches are looked up strictly in the order their
+    // BFS in rounds of states taken off the queue at once (kRoundSequential, or kRoundPerWorker per
+    // worker). With several workers, the next round is expanded (in parallel) while the main thread
+    // looks the current one's batches up and queues their new states. Batches are looked up strictly in the order their
     // states left the queue, so the states found, their order, every count and every "first" and
     // "shortest" are the sequential search's whatever the number of workers.
     std::vector<Batch> rounds[2];
-    rounds[0].resize(kRoundPerWorker * workers);
-    rounds[1].resize(kRoundPerWorker * workers);
+    const std::size_t round_size = parallel ? kRoundPerWorker * workers : kRoundSequential;
+    rounds[0].resize(round_size);
+    rounds[1].resize(round_size);
     auto take = [&](std::vector<Batch>& r) {
       const std::size_t n = std::min(queue.size(), r.size());
       for (std::size_t i = 0; i < n; ++i) {
