@@ -2,6 +2,8 @@
 // Exit codes: 0 every property holds, 1 a violation was found, 2 bad arguments, 3 incomplete.
 #include "roleswap/cli.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -38,6 +40,19 @@ long parse_int(const std::string& s, const std::string& what) {
   }
   if (used != s.size()) throw std::invalid_argument(what + ": '" + s + "' is not a number");
   return v;
+}
+
+// Half of the memory this process may use: the machine's, or its cgroup's limit if lower. The
+// default --max-memory-mb, so that a run too big for the machine ends "incomplete" instead of
+// being killed by the kernel (the bound counts the search's own structures, not all of its RSS).
+std::uint64_t default_memory_bound_mb() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  std::uint64_t bytes = pages > 0 && page > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page) : 0;
+  if (std::ifstream f("/sys/fs/cgroup/memory.max"); f) {
+    std::uint64_t limit = 0;
+    if (f >> limit && limit > 0 && (bytes == 0 || limit < bytes)) bytes = limit;  // "max" reads as no number
+  }
+  return bytes / 2 / (1024 * 1024);
 }
 
 bool write_file(const std::string& path, const std::string& text) {
@@ -101,7 +116,8 @@ int main(int argc, char** argv) {
   app.add_option("--search", search, "bfs | dfs | random")->capture_default_str();
   app.add_flag("--symmetry", symmetry, "reduce by permutations of unpinned roles");
   app.add_option("--max-states", max_states, "stop (incomplete) after this many states; 0 = no bound");
-  app.add_option("--max-memory-mb", max_memory_mb, "stop (incomplete) beyond this much search memory; 0 = no bound");
+  app.add_option("--max-memory-mb", max_memory_mb,
+                 "stop (incomplete) beyond this much search memory; 0 = no bound (default: half the machine's memory)");
   app.add_option("--json", json_out, "write the JSON report to FILE, or - for stdout");
   app.add_option("--trace-out", trace_out, "write traces to FILE (text), FILE.html (sequence charts), FILE.<property>.replay.json");
   app.add_option("--config", config_file, "team and bounds from a JSON or TOML (*.toml) file (fields as in the report's config); flags given too override it");
@@ -246,6 +262,7 @@ int main(int argc, char** argv) {
     opt.liveness = !no_liveness;
     opt.check_determinism = determinism;
     opt.max_states = max_states;
+    if (!given("--max-memory-mb")) max_memory_mb = default_memory_bound_mb();
     opt.max_memory_bytes = max_memory_mb * 1024ull * 1024ull;
     opt.seed = seed;
     opt.walks = walks;
@@ -303,6 +320,7 @@ int main(int argc, char** argv) {
   report["workers"] = opt.workers;
   report["exact"] = opt.exact;
   report["max_states"] = opt.max_states;
+  report["max_memory_mb"] = opt.max_memory_bytes / (1024ull * 1024ull);
   report["verdict"] = to_string(res.verdict);
   report["complete"] = res.complete;
   report["states"] = res.states;

@@ -110,4 +110,12 @@ expect 2 --workers 0
 expect 2 --workers 257
 expect 2 --workers 2 --search dfs
 grep -q -- "--workers applies to --search bfs only" "$dir/err.txt" || { echo "FAIL: --workers with dfs"; cat "$dir/err.txt"; fail=1; }
+# The memory bound defaults to half the machine's memory (a run too big ends "incomplete", not killed).
+python3 - "$dir/hardened.json" <<'PY' || fail=1
+import json, sys
+r = json.load(open(sys.argv[1]))
+if not r.get("max_memory_mb", 0) > 0: print("FAIL: no default memory bound", r.get("max_memory_mb")); sys.exit(1)
+PY
+expect 3 --variant hardened "${small[@]}" --max-memory-mb 1 --json "$dir/membound.json"
+grep -q '"stop_reason": "memory bound reached"' "$dir/membound.json" || { echo "FAIL: memory bound"; fail=1; }
 exit $fail
