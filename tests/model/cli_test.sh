@@ -118,4 +118,16 @@ if not r.get("max_memory_mb", 0) > 0: print("FAIL: no default memory bound", r.g
 PY
 expect 3 --variant hardened "${small[@]}" --max-memory-mb 1 --json "$dir/membound.json"
 grep -q '"stop_reason": "memory bound reached"' "$dir/membound.json" || { echo "FAIL: memory bound"; fail=1; }
+# A file's pins and initiators are checked with the flags' limits and wording.
+printf 'robots = 3\n[pinned]\n"0" = 7\n' > "$dir/pin.toml"
+expect 2 --config "$dir/pin.toml"
+grep -q -- "'pinned' robot must be between 0 and 2" "$dir/err.txt" || { echo "FAIL: file pin wording"; cat "$dir/err.txt"; fail=1; }
+expect 2 --robots 3 --pinned 0=7
+grep -q -- "--pinned robot must be between 0 and 2" "$dir/err.txt" || { echo "FAIL: flag pin wording"; cat "$dir/err.txt"; fail=1; }
+printf 'robots = 3\n[pinned]\ngoalie = 0\n' > "$dir/pinname.toml"
+expect 2 --config "$dir/pinname.toml"
+grep -q -- "'pinned': role 'goalie' is not a number" "$dir/err.txt" || { echo "FAIL: file pin key"; cat "$dir/err.txt"; fail=1; }
+printf 'robots = 3\ninitiators = [0, 9]\n' > "$dir/init.toml"
+expect 2 --config "$dir/init.toml"
+grep -q -- "'initiators' must be between 0 and 2" "$dir/err.txt" || { echo "FAIL: file initiator wording"; cat "$dir/err.txt"; fail=1; }
 exit $fail

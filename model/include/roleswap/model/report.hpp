@@ -417,9 +417,17 @@ inline ClusterSpec spec_from_json(const json& j, ClusterSpec base = {}) {
   if (j.contains("pinned")) {
     t.pinned_robot = TeamConfig::filled(kNoRobot);
     for (const auto& [role, robot] : j["pinned"].items()) {
-      const long r = std::stol(role);
-      const long i = robot.get<long>();
-      if (r < 0 || r >= t.roles || i < 0 || i >= t.robots) throw std::invalid_argument("pin " + role + " out of range");
+      // The same limits and wording as roleswap-check --pinned R=I.
+      long r = -1;
+      std::size_t used = 0;
+      try {
+        r = std::stol(role, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != role.size()) throw std::invalid_argument("'pinned': role '" + role + "' is not a number");
+      check_range(r, 0, t.roles - 1, "'pinned' role");
+      const long i = check_range(robot.get<long>(), 0, t.robots - 1, "'pinned' robot");
       t.pinned_robot[static_cast<std::size_t>(r)] = static_cast<RobotId>(i);
     }
   }
@@ -432,8 +440,7 @@ inline ClusterSpec spec_from_json(const json& j, ClusterSpec base = {}) {
   if (j.contains("initiators")) {
     b.initiators = 0;
     for (const auto& v : j["initiators"]) {
-      const long r = v.get<long>();
-      if (r < 0 || r >= t.robots) throw std::invalid_argument("initiator out of range");
+      const long r = check_range(v.get<long>(), 0, t.robots - 1, "'initiators'");  // as --initiators
       b.initiators |= 1u << r;
     }
   }
