@@ -35,6 +35,19 @@ SearchResult check(const ClusterSpec& spec, SearchOptions opt = {}) {
 
 Verdict verdict_of(const SearchResult& r, Property p) { return r.find(p)->verdict; }
 
+// Two searches that must agree: the same verdict and the same witness (shortest trace) per property.
+void expect_same_outcomes(const SearchResult& a, const SearchResult& b, const std::string& what) {
+  for (const PropertyOutcome& o : a.properties) {
+    const PropertyOutcome* other = b.find(o.property);
+    ASSERT_TRUE(other) << what << " " << to_string(o.property);
+    EXPECT_EQ(o.verdict, other->verdict) << what << " " << to_string(o.property);
+    EXPECT_EQ(o.witness.has_value(), other->witness.has_value()) << what << " " << to_string(o.property);
+    if (o.witness && other->witness) {
+      EXPECT_EQ(o.witness->steps, other->witness->steps) << what << " " << to_string(o.property);
+    }
+  }
+}
+
 // Replays a witness and checks that its end shows the property broken.
 template <class NodeT>
 void expect_replays(const ClusterSpec& spec, const SearchResult& r, Property p) {
@@ -252,15 +265,7 @@ TEST(ModelModes, StepCacheAgreesWithFullPath) {
     EXPECT_GT(a.blocked, 0u) << what;
     EXPECT_EQ(a.depth, b.depth) << what;
     EXPECT_EQ(a.edges, b.edges) << what;
-    for (const PropertyOutcome& o : a.properties) {
-      const PropertyOutcome* other = b.find(o.property);
-      ASSERT_TRUE(other);
-      EXPECT_EQ(o.verdict, other->verdict) << what << " " << to_string(o.property);
-      EXPECT_EQ(o.witness.has_value(), other->witness.has_value()) << what << " " << to_string(o.property);
-      if (o.witness && other->witness) {
-        EXPECT_EQ(o.witness->steps, other->witness->steps) << what << " " << to_string(o.property);
-      }
-    }
+    expect_same_outcomes(a, b, what);
   }
 }
 
@@ -310,15 +315,7 @@ TEST(ModelModes, ParallelSearchIsTheSequentialOne) {
       EXPECT_EQ(a.trace_rebuild_states, b.trace_rebuild_states) << what;
       EXPECT_EQ(a.collision_probability, b.collision_probability) << what;
       EXPECT_EQ(a.verdict, b.verdict) << what;
-      for (const PropertyOutcome& o : a.properties) {
-        const PropertyOutcome* other = b.find(o.property);
-        ASSERT_TRUE(other);
-        EXPECT_EQ(o.verdict, other->verdict) << what << " " << to_string(o.property);
-        EXPECT_EQ(o.witness.has_value(), other->witness.has_value()) << what << " " << to_string(o.property);
-        if (o.witness && other->witness) {
-          EXPECT_EQ(o.witness->steps, other->witness->steps) << what << " " << to_string(o.property);
-        }
-      }
+      expect_same_outcomes(a, b, what);
     }
   }
 }

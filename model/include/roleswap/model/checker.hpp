@@ -14,6 +14,7 @@
 #include <tbb/task_arena.h>
 #include <xxhash.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -1002,10 +1003,16 @@ class Checker {
       }
       return n;
     };
-    auto build_all = [&](std::vector<Batch>& r, std::size_t n) {
+    // The hand-offs between the main thread and the workers (a round's records out, its batches back)
+    // are made visible again with atomics of our own: TBB's are inside libtbb, which ThreadSanitizer
+    // does not see, so that a TSan build checks everything else. One pair per chunk of 4 states.
+    std::atomic<std::uint64_t> handoff{0};
+    auto build_all = [&](std::vector<Batch>& r, std::size_t n) {  // after a release of `handoff` by the main thread
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4), [&](const tbb::blocked_range<std::size_t>& range) {
+        (void)handoff.load(std::memory_order_acquire);
         Scratch& s = *scratch_[static_cast<std::size_t>(tbb::this_task_arena::current_thread_index())];
         for (std::size_t i = range.begin(); i != range.end(); ++i) build(s, r[i]);
+        handoff.fetch_add(1, std::memory_order_acq_rel);
       });
     };
     std::optional<tbb::global_control> threads;  // TBB's default allows one thread per core
@@ -1020,21 +1027,31 @@ class Checker {
       if (ncur == 0) {
         ncur = take(rounds[cur]);
         if (ncur == 0) break;
-        if (parallel) arena->execute([&] { build_all(rounds[cur], ncur); });
+        if (parallel) {
+          handoff.fetch_add(1, std::memory_order_release);
+          arena->execute([&] { build_all(rounds[cur], ncur); });
+          (void)handoff.load(std::memory_order_acquire);
+        }
         else
           for (std::size_t i = 0; i < ncur; ++i) build(*scratch_[0], rounds[cur][i]);
       }
       std::vector<Batch>& now = rounds[cur];
       std::vector<Batch>& ahead = rounds[1 - cur];
       const std::size_t nahead = parallel ? take(ahead) : 0;  // already queued: they follow `now` in order
-      if (nahead) arena->execute([&] { expanding.run([&] { build_all(ahead, nahead); }); });
+      if (nahead) {
+        handoff.fetch_add(1, std::memory_order_release);
+        arena->execute([&] { expanding.run([&] { build_all(ahead, nahead); }); });
+      }
       for (std::size_t i = 0; i < ncur && !stopped; ++i) {
         // Workers did not prefetch (see build): fetch the next batch's slots while this one is looked up.
         if (parallel && i + 1 < ncur)
           for (const Successor& sc : now[i + 1].succs) visited.prefetch(sc.fp);
         flush(now[i]);
       }
-      if (nahead) arena->execute([&] { expanding.wait(); });  // also when stopped: it uses `ahead`
+      if (nahead) {
+        arena->execute([&] { expanding.wait(); });  // also when stopped: it uses `ahead`
+        (void)handoff.load(std::memory_order_acquire);
+      }
       cur = 1 - cur;
       ncur = nahead;
     }
