@@ -571,7 +571,6 @@ class Checker {
 
   // ---- exhaustive search ----------------------------------------------------------------------------
 
-
   // One successor of the state being expanded, kept until the whole batch is looked up (so that the
   // fingerprint table's cache misses overlap: every slot is prefetched before the first insert).
   struct Successor {
