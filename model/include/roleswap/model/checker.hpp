@@ -558,7 +558,10 @@ class Checker {
     std::size_t l1 = c_.encode(s.next, buf_.data());
     std::size_t l2 = c_.encode(again, s.buf.data());
     if (l1 != l2 || std::memcmp(buf_.data(), s.buf.data(), l1) != 0 || eff2.out.messages.size() != s.eff.out.messages.size())
-      report(Property::determinism, current_path(id, index), "re-executing the step gave another successor");
+      report_nondeterministic(id, index);
+  }
+  void report_nondeterministic(std::uint32_t parent_id, std::uint16_t index) {
+    report(Property::determinism, current_path(parent_id, index), "re-executing the step gave another successor");
   }
 
   std::uint32_t label_of(const World& parent, const Action& a) const {
@@ -869,7 +872,7 @@ class Checker {
       for (std::size_t i = 0; i < bt.succs.size(); ++i) {
         const Successor& sc = bt.succs[i];
         if (sc.nondeterministic)
-          report(Property::determinism, current_path(bt.id, sc.index), "re-executing the step gave another successor");
+          report_nondeterministic(bt.id, sc.index);
         ++res_.transitions;
         ++lookups;
         if (sc.cached) ++res_.cached_steps;
@@ -947,7 +950,7 @@ class Checker {
           built = true;
         }
         if (opt_.check_determinism && !deterministic_fast(s, here, prec, a, child.data(), len, fp, sc.emitted))
-          report(Property::determinism, current_path(f.id, index), "re-executing the step gave another successor");
+          report_nondeterministic(f.id, index);
         ++res_.transitions;
         ++lookups;
         if (sc.cached) ++res_.cached_steps;
@@ -982,9 +985,9 @@ class Checker {
     }
     // BFS in rounds of states taken off the queue at once (kRoundSequential, or kRoundPerWorker per
     // worker). With several workers, the next round is expanded (in parallel) while the main thread
-    // looks the current one's batches up and queues their new states. Batches are looked up strictly in the order their
-    // states left the queue, so the states found, their order, every count and every "first" and
-    // "shortest" are the sequential search's whatever the number of workers.
+    // looks the current one's batches up and queues their new states. Batches are looked up strictly
+    // in the order their states left the queue, so the states found, their order, every count and
+    // every "first" and "shortest" are the sequential search's whatever the number of workers.
     std::vector<Batch> rounds[2];
     const std::size_t round_size = parallel ? kRoundPerWorker * workers : kRoundSequential;
     rounds[0].resize(round_size);
