@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   int max_delay = 1, drift = 0;
   long long quantum_us = 50'000;
   bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false, no_step_cache = false;
-  bool no_repair = false, stop_at_first = false, compact = false;
+  bool no_repair = false, stop_at_first = false, compact = false, collect_inert = false;
   int resends = -1, retries = -1, repairs = 0;
   std::string proposals = "all";
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
@@ -115,6 +115,9 @@ int main(int argc, char** argv) {
   app.add_option("--timing", timing, "async | ordered-timers | bounded")->capture_default_str();
   app.add_option("--search", search, "bfs | dfs | random")->capture_default_str();
   app.add_flag("--symmetry", symmetry, "reduce by permutations of unpinned roles");
+  app.add_flag("--collect-inert", collect_inert,
+               "safety-only reduction (hardened, async): deliver at once every message its receiver ignores forever; "
+               "liveness is not checked");
   app.add_option("--max-states", max_states, "stop (incomplete) after this many states; 0 = no bound");
   app.add_option("--max-memory-mb", max_memory_mb,
                  "stop (incomplete) beyond this much search memory; 0 = no bound (default: half the machine's memory)");
@@ -251,6 +254,7 @@ int main(int argc, char** argv) {
       }
     }
     if (given("--symmetry")) spec.symmetry = symmetry;
+    spec.collect_inert = collect_inert;
     if (spec.symmetry && t.variant == Variant::hardened && b.crashes > 0 && t.timing.auto_repair)
       throw std::invalid_argument("--symmetry is unsound for the hardened variant with crashes: its repair plan hands "
                                   "free roles out in id order, so roles are not interchangeable");
@@ -293,6 +297,7 @@ int main(int argc, char** argv) {
   human << "roleswap-check  variant " << to_string(t.variant) << "  robots " << int{t.robots} << "  roles " << int{t.roles}
         << "  timing " << to_string(b.timing) << "  search " << to_string(opt.search)
         << (opt.workers > 1 ? "  workers " + std::to_string(opt.workers) : std::string()) << (spec.symmetry ? " +symmetry" : "")
+        << (spec.collect_inert ? " +collect-inert" : "")
         << (opt.exact ? " exact" : " fingerprints") << "\n  bounds: attempts " << int{b.attempts} << "  drop " << int{b.drops}
         << "  dup " << int{b.dups} << "  crash " << int{b.crashes} << "  partitions " << int{b.partitions}
         << (b.fifo ? "  fifo" : "") << "  channel capacity " << int{b.channel_capacity} << "  proposals " << cluster.proposals().size()
@@ -319,6 +324,7 @@ int main(int argc, char** argv) {
   report["search"] = to_string(opt.search);
   report["workers"] = opt.workers;
   report["exact"] = opt.exact;
+  report["collect_inert"] = spec.collect_inert;
   report["max_states"] = opt.max_states;
   report["max_memory_mb"] = opt.max_memory_bytes / (1024ull * 1024ull);
   report["verdict"] = to_string(res.verdict);
@@ -357,11 +363,15 @@ int main(int argc, char** argv) {
     json v = {{"property", to_string(o.property)}, {"description", describe(o.property)}, {"note", o.note}};
     if (o.witness) {
       const auto trace = make_trace(cluster, *o.witness);
-      v["trace_length"] = o.witness->steps.size();
+      // With --collect-inert the trace also delivers the collected messages, as steps of their own.
+      const std::size_t steps = trace.run.actions.size(), inert = steps - o.witness->steps.size();
+      v["trace_length"] = steps;
+      if (inert) v["inert_deliveries"] = inert;
       v["trace"] = trace_json(cluster, trace);
       if (o.witness->cycle_start != SIZE_MAX) v["cycle_start"] = o.witness->cycle_start;
       const std::string title = std::string(to_string(o.property)) + " violated (" + describe(o.property) + "): " +
-                                std::to_string(o.witness->steps.size()) + " steps";
+                                std::to_string(steps) + " steps" +
+                                (inert ? " (" + std::to_string(inert) + " of them deliver messages collected as inert)" : "");
       const std::string text = trace_text(cluster, trace);
       text_traces += "== " + title + "\n" + text + "\n";
       html_body += "<h2>" + html_escape(title) + "</h2>\n" + msc_svg(cluster, trace, title) + "<pre>" + html_escape(text) + "</pre>\n";

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <deque>
+#include <string>
+#include <unordered_set>
+#include <vector>
 
 #include "mutants.hpp"
 #include "roleswap/model/report.hpp"
@@ -354,6 +358,160 @@ TEST(ModelModes, StopAtFirstGivesTheShortestTrace) {
   EXPECT_EQ(first.find(Property::S1)->witness->steps.size(), full.find(Property::S1)->witness->steps.size());
   EXPECT_EQ(verdict_of(first, Property::L1), Verdict::incomplete);  // never "holds" on a cut-short search
   expect_replays<Node>(s, first, Property::S1);
+}
+
+// ---- inert messages (ClusterSpec::collect_inert, roleswap-check --collect-inert) ----
+
+// What makes collecting inert messages sound is Node::ignores_forever: a message it names must be
+// refused with nothing changed, and stay named in every successor while it is in flight. Both are
+// checked on every reachable state of small unreduced spaces, over every action (crashes included).
+TEST(ModelInert, IgnoredMessagesStayIgnoredOnEveryReachableState) {
+  struct Case {
+    std::uint8_t robots;
+    std::uint32_t initiators;
+    std::uint8_t retries, drops, dups, crashes, repairs;
+    bool fifo;
+  };
+  // (Unreduced sizes: 125,331, 44,901, 99,056 states; the last two are smaller.)
+  for (const Case& k : {Case{3, 1, 0, 1, 0, 0, 0, false}, Case{2, 3, 0, 0, 0, 0, 0, false},
+                        Case{2, 1, 0, 0, 0, 1, 1, false}, Case{2, 3, 0, 0, 1, 0, 0, false},
+                        Case{2, 3, 0, 1, 0, 0, 0, true}}) {
+    ClusterSpec s = small(Variant::hardened, k.robots, k.initiators);
+    s.team.timing.lock_retries = k.retries;
+    s.team.timing.max_repairs = k.repairs;
+    s.team.timing.auto_repair = k.crashes == 0 || k.repairs > 0;
+    s.bounds.drops = k.drops;
+    s.bounds.dups = k.dups;
+    s.bounds.crashes = k.crashes;
+    s.bounds.fifo = k.fifo;
+    const std::string what = "robots " + std::to_string(k.robots) + " drops " + std::to_string(k.drops) + " dups " +
+                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo" : "");
+    const Cluster<Node> c(s);
+    const TeamConfig& cfg = c.team();
+    std::vector<std::uint8_t> buf(c.max_encoded_size());
+    auto encoding = [&](const World& w) {
+      return std::string(reinterpret_cast<const char*>(buf.data()), c.encode(w, buf.data()));
+    };
+    std::unordered_set<std::string> seen{encoding(c.initial())};
+    std::deque<std::string> todo{*seen.begin()};
+    std::size_t named = 0, failures = 0;
+    World w;
+    while (!todo.empty() && failures < 5) {
+      c.decode(reinterpret_cast<const std::uint8_t*>(todo.front().data()), w);
+      todo.pop_front();
+      std::vector<Message> inert;
+      for (std::uint16_t i = 0; i < w.nmsg; ++i) {
+        const Message& m = w.net[i].msg;
+        if (!Node::ignores_forever(cfg, w.node[m.to], m)) continue;
+        inert.push_back(m);
+        ++named;
+        World d;
+        d.assign(w);
+        StepEffects eff;
+        ASSERT_EQ(c.step(d, Action{ActionKind::deliver, m.to, i}, eff), StepStatus::ok) << what;
+        bool refused = d.node[m.to] == w.node[m.to] && d.durable[m.to] == w.durable[m.to] && eff.out.messages.empty() &&
+                       !eff.out.persist && !eff.stale_acted;
+        for (const Event& e : eff.out.events) refused = refused && e.kind == EventKind::message_rejected;
+        if (!refused) {
+          ADD_FAILURE() << what << ": a message named ignored-forever acts: " << to_string(m.type) << " to robot "
+                        << int{m.to} << " in phase " << to_string(w.node[m.to].phase);
+          ++failures;
+        }
+      }
+      c.for_each_action(w, [&](const Action& a) {
+        World n;
+        n.assign(w);
+        StepEffects eff;
+        if (c.step(n, a, eff) != StepStatus::ok) return;
+        for (const Message& m : inert) {
+          bool waiting = false;
+          for (std::size_t j = 0; j < n.nmsg; ++j) waiting = waiting || n.net[j].msg == m;
+          if (waiting && !Node::ignores_forever(cfg, n.node[m.to], m)) {
+            ADD_FAILURE() << what << ": " << to_string(m.type) << " to robot " << int{m.to} << " is no longer ignored after "
+                          << to_string(a.kind) << " by robot " << int{a.robot} << " (phase "
+                          << to_string(n.node[m.to].phase) << ")";
+            ++failures;
+          }
+        }
+        c.canonicalise(n);
+        std::string e = encoding(n);
+        if (seen.insert(e).second) todo.push_back(std::move(e));
+      });
+    }
+    EXPECT_GT(named, 0u) << what;  // the check has something to check
+  }
+}
+
+// The reduced search gives the unreduced one's safety verdicts, in fewer states, and its traces
+// (which deliver the collected messages explicitly) replay as runs of the unreduced model.
+TEST(ModelModes, CollectInertAgreesWithUnreduced) {
+  struct Case {
+    std::uint8_t robots;
+    std::uint32_t initiators;
+    std::uint8_t drops, dups, crashes, repairs;
+    bool fifo;
+  };
+  // (Unreduced: 47,666, 213,401, 567,971, 306,528 (S2 broken: no repair after the crash), 742,846
+  // (FIFO: a deadlock on the channel bound), 99,056 and 44,901 states.)
+  for (const Case& k : {Case{3, 1, 0, 0, 0, 0, false}, Case{3, 1, 2, 0, 0, 0, false}, Case{3, 1, 0, 1, 0, 0, false},
+                        Case{3, 1, 0, 0, 1, 0, false}, Case{3, 1, 0, 0, 0, 0, true}, Case{2, 1, 0, 0, 1, 1, false},
+                        Case{2, 3, 0, 0, 0, 0, false}}) {
+    ClusterSpec s = small(Variant::hardened, k.robots, k.initiators);
+    s.team.timing.max_repairs = k.repairs;
+    s.team.timing.auto_repair = k.crashes == 0 || k.repairs > 0;  // no repair: S2 breaks after a crash
+    s.bounds.drops = k.drops;
+    s.bounds.dups = k.dups;
+    s.bounds.crashes = k.crashes;
+    s.bounds.fifo = k.fifo;
+    ClusterSpec reduced_spec = s;
+    reduced_spec.collect_inert = true;
+    const std::string what = "robots " + std::to_string(k.robots) + " drops " + std::to_string(k.drops) + " dups " +
+                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo" : "");
+    SearchOptions opt;
+    opt.liveness = false;
+    const auto plain = check(s, opt), reduced = check(reduced_spec, opt);
+    ASSERT_TRUE(plain.complete && reduced.complete) << what;
+    EXPECT_LT(reduced.states, plain.states) << what;
+    for (Property p : {Property::S1, Property::S2, Property::S3, Property::deadlock, Property::sometimes_commit,
+                       Property::sometimes_roles_move})
+      EXPECT_EQ(verdict_of(plain, p), verdict_of(reduced, p)) << what << " " << to_string(p);
+    for (Property p : {Property::S1, Property::S2, Property::S3})
+      if (verdict_of(reduced, p) == Verdict::violated) expect_replays<Node>(reduced_spec, reduced, p);
+    if (verdict_of(reduced, Property::deadlock) == Verdict::violated) {
+      // A deadlock's last state has a busy robot and no delivery or timer: the collected messages are
+      // delivered in the trace, not left in flight.
+      const Cluster<Node> c(reduced_spec);
+      const auto run = Checker<Node>::replay(c, *reduced.find(Property::deadlock)->witness);
+      EXPECT_GE(run.actions.size(), reduced.find(Property::deadlock)->witness->steps.size());
+      EXPECT_EQ(c.first_inert(run.worlds.back()), -1) << what;
+    }
+  }
+  // Pinned: the base configuration's reduced count (roleswap-check --robots 3 --initiators 0
+  // --attempts 1 --resends 1 --retries 0 --proposals changing --collect-inert: 47,666 without).
+  SearchOptions opt;
+  opt.liveness = false;
+  ClusterSpec base = small(Variant::hardened, 3);
+  base.collect_inert = true;
+  EXPECT_EQ(check(base, opt).states, 8346u);
+  // Liveness is not checked on the reduced graph, and says why.
+  const auto live = check(base);
+  EXPECT_EQ(verdict_of(live, Property::L1), Verdict::unchecked);
+}
+
+TEST(ModelModes, CollectInertIsRefusedWhereUnsound) {
+  ClusterSpec s = small(Variant::hardened, 2);
+  s.collect_inert = true;
+  s.bounds.timing = TimingModel::bounded;
+  EXPECT_NE(check_spec(s), "");
+  s.bounds.timing = TimingModel::ordered_timers;
+  EXPECT_NE(check_spec(s), "");
+  ClusterSpec paper = small(Variant::paper_rollback, 2);
+  paper.collect_inert = true;
+  EXPECT_NE(check_spec(paper), "");
+  // A node type that does not say what it ignores (the test mutants) cannot be reduced.
+  ClusterSpec m = small(Variant::hardened, 2);
+  m.collect_inert = true;
+  EXPECT_THROW(Cluster<mutants::IgnoreSequenceNumbers>{m}, std::invalid_argument);
 }
 
 TEST(ModelModes, RandomWalksFindPaperViolation) {

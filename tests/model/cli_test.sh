@@ -130,4 +130,18 @@ grep -q -- "'pinned': role 'goalie' is not a number" "$dir/err.txt" || { echo "F
 printf 'robots = 3\ninitiators = [0, 9]\n' > "$dir/init.toml"
 expect 2 --config "$dir/init.toml"
 grep -q -- "'initiators' must be between 0 and 2" "$dir/err.txt" || { echo "FAIL: file initiator wording"; cat "$dir/err.txt"; fail=1; }
+# --collect-inert: the reduced count, the flag in the report, a trace that replays on the unreduced
+# model (the collected messages are delivered in it), and the models where it is refused.
+expect 0 --variant hardened "${small[@]}" --no-liveness --collect-inert --json "$dir/inert.json"
+python3 - "$dir/inert.json" <<'PY' || fail=1
+import json, sys
+r = json.load(open(sys.argv[1]))
+if r["states"] != 8346 or r["collect_inert"] is not True: print("FAIL: --collect-inert report", r["states"], r.get("collect_inert")); sys.exit(1)
+PY
+expect 1 --variant hardened "${small[@]}" --crash 1 --no-repair --no-liveness --collect-inert --trace-out "$dir/inert"
+expect 1 --replay "$dir/inert.S2.replay.json"
+grep -q "reproduced: S2" "$dir/out.txt" || { echo "FAIL: --collect-inert trace did not replay"; cat "$dir/out.txt"; fail=1; }
+expect 2 --collect-inert --timing bounded
+grep -q "needs async timing" "$dir/err.txt" || { echo "FAIL: --collect-inert with bounded timing"; cat "$dir/err.txt"; fail=1; }
+expect 2 --collect-inert --variant paper-resend
 exit $fail

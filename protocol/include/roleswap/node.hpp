@@ -328,6 +328,43 @@ class Node {
     return Reject::none;
   }
 
+  /// Whether a robot in state `s` refuses `m` (no reply, nothing changed) now and in every state it
+  /// can reach while `m` waits, crashes included. Hardened only; false whenever unsure. A model
+  /// checker may then deliver `m` at once (docs/verification.md, "Inert messages"). The rules follow
+  /// receive() and rest on three facts of this class: a robot's attempt never goes back (a LOCK is
+  /// taken only above it, an own attempt is numbered above it, a restart resumes the durable
+  /// promise); seq >= attempt.seq; and an attempt's phases only move forward (locking, swapping,
+  /// committing or rolling back, idle), with acks only growing within one phase.
+  static bool ignores_forever(const TeamConfig& cfg, const NodeState& s, const Message& m) {
+    if (cfg.variant != Variant::hardened || m.to != s.self) return false;
+    if (m.type == MsgType::lock || m.type == MsgType::ack_swap) return false;  // answered: NACK, COMMIT/ABORT
+    const Attempt& a = s.attempt;
+    if (!a.valid() || a < m.attempt) return false;                       // an attempt it may still join
+    if (m.type == MsgType::nack && m.hint_seq > a.seq) return false;     // would raise seq, even after a restart
+    if (m.attempt < a) return true;  // an attempt it has left for good: every type left here is refused
+    // m is of the robot's current attempt a.
+    if (sent_by_initiator(m.type)) {  // SWAP, COMMIT, ABORT to a participant of a
+      if (a.initiator == s.self || s.phase != Phase::idle) return false;  // locked, released: still in a
+      // Idle after a: never locked by a again. An applied outcome is acknowledged again when asked.
+      const bool applied = (s.flags & NodeState::kFlagOutcomeApplied) != 0;
+      if (m.type == MsgType::swap) return true;
+      if (m.type == MsgType::commit) return !applied;
+      return !applied || m.detail == 0;
+    }
+    // A reply to the initiator of a (ACKLOCK, NACK, ACKCOMMIT, ACKABORT).
+    if (a.initiator != s.self) return false;
+    const bool counted = (s.acks & (1u << m.from)) != 0;
+    switch (s.phase) {
+      case Phase::idle:
+      case Phase::backoff: return true;  // a is over: its next attempt is a new one
+      case Phase::locking: return m.type == MsgType::ack_lock && counted;
+      case Phase::swapping: return m.type == MsgType::ack_lock || m.type == MsgType::nack;
+      case Phase::committing: return m.type != MsgType::ack_commit || counted;
+      case Phase::rolling_back: return m.type != MsgType::ack_abort || counted;
+      default: return false;
+    }
+  }
+
   // ---- observers --------------------------------------------------------------------------------
 
   RobotId self() const { return s_.self; }

@@ -382,7 +382,8 @@ class Checker {
     const std::size_t workers = opt_.search == SearchKind::bfs ? std::max<std::size_t>(1, opt_.workers) : 1;
     scratch_.clear();
     for (std::size_t k = 0; k < workers; ++k) scratch_.push_back(std::make_unique<Scratch>());
-    const bool graph = opt_.liveness && !compact_ && opt_.search != SearchKind::random && !c_.spec().symmetry;
+    const bool graph = opt_.liveness && !compact_ && opt_.search != SearchKind::random && !c_.spec().symmetry &&
+                       !c_.spec().collect_inert;
     if (opt_.search == SearchKind::random) {
       random_walks();
     } else {
@@ -417,11 +418,22 @@ class Checker {
       StepEffects eff;
       World next;
       next.assign(w);
-      if (c.apply(next, *chosen, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
+      if (c.apply_keeping_inert(next, *chosen, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
       r.actions.push_back(*chosen);
       r.effects.push_back(eff);
       r.worlds.push_back(next);
       w.assign(next);
+      // The search removed the inert messages with the step (ClusterSpec::collect_inert); the trace
+      // delivers them, so that it is a run of the unreduced model (which replay files are).
+      for (int i; (i = c.first_inert(w)) >= 0;) {
+        const Action deliver{ActionKind::deliver, w.net[static_cast<std::size_t>(i)].msg.to, static_cast<std::uint16_t>(i)};
+        next.assign(w);
+        if (c.apply_keeping_inert(next, deliver, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
+        r.actions.push_back(deliver);
+        r.effects.push_back(eff);
+        r.worlds.push_back(next);
+        w.assign(next);
+      }
     }
     return r;
   }
@@ -1341,6 +1353,7 @@ class Checker {
         o.note = opt_.search == SearchKind::random ? "liveness needs an exhaustive search"
                  : compact_                        ? "liveness needs the graph, which compaction mode does not keep"
                  : symmetric                       ? "liveness is not checked on the symmetry-reduced graph"
+                 : c_.spec().collect_inert         ? "liveness is not checked with inert messages collected"
                                                    : "liveness check switched off";
         continue;
       }

@@ -23,6 +23,8 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "roleswap/model/step.hpp"
@@ -82,6 +84,10 @@ struct ClusterSpec {
   /// for_each_action): what makes the renaming provably sound. Off only in tests/model, which
   /// compare the renamed space with and without them against the concrete one.
   bool lamport_wide_steps = true;
+  /// Remove every in-flight message that its receiver ignores forever (NodeT::ignores_forever): as if
+  /// delivered at once, which changes nothing. A safety-only reduction under async timing, sound for
+  /// S1, S2, S3 and deadlock (docs/verification.md, "Inert messages"); traces show those deliveries.
+  bool collect_inert = false;
 };
 
 struct InFlight {
@@ -132,6 +138,15 @@ struct World {
 enum class StepStatus : std::uint8_t { ok, blocked };
 
 /// Checks that a spec is usable; returns an error message or empty.
+/// Whether a node type states which messages it ignores forever (Node does; the test mutants do not).
+template <class NodeT, class = void>
+struct has_ignores_forever : std::false_type {};
+template <class NodeT>
+struct has_ignores_forever<NodeT, std::void_t<decltype(NodeT::ignores_forever(std::declval<const TeamConfig&>(),
+                                                                               std::declval<const NodeState&>(),
+                                                                               std::declval<const Message&>()))>>
+    : std::true_type {};
+
 inline std::string check_spec(const ClusterSpec& s) {
   if (const char* e = check_config(s.team)) return e;
   if (s.team.robots > 15) return "the explorer handles at most 15 robots";
@@ -144,6 +159,10 @@ inline std::string check_spec(const ClusterSpec& s) {
   }
   for (const Assignment& a : s.proposals)
     if (check_assignment(s.team, a) != AssignmentError::ok) return "a proposal is not a valid complete assignment";
+  if (s.collect_inert && s.bounds.timing != TimingModel::async)
+    return "collecting inert messages needs async timing (under the other models a delivery may have to wait)";
+  if (s.collect_inert && s.team.variant != Variant::hardened)
+    return "collecting inert messages needs the hardened variant (the paper's robots have no such rules)";
   return {};
 }
 
@@ -183,6 +202,8 @@ class Cluster {
   explicit Cluster(ClusterSpec spec) : spec_(std::move(spec)) {
     const std::string err = check_spec(spec_);
     if (!err.empty()) throw std::invalid_argument(err);
+    if (spec_.collect_inert && !has_ignores_forever<NodeT>::value)
+      throw std::invalid_argument("this node type does not say which messages it ignores forever (collect_inert)");
     if (spec_.proposals.empty()) spec_.proposals = all_assignments(spec_.team);
     n_ = spec_.team.robots;
     if (spec_.symmetry) build_symmetry_group();
@@ -270,6 +291,42 @@ class Cluster {
     if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
     canonicalise(w);
     return StepStatus::ok;
+  }
+  /// apply() without collecting inert messages: traces deliver them one by one (Checker::replay).
+  StepStatus apply_keeping_inert(World& w, const Action& a, StepEffects& eff) const {
+    if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
+    canonical_values(w);
+    normalise_network(w);
+    return StepStatus::ok;
+  }
+
+  /// The index of an in-flight message its receiver ignores forever, or -1 (none, or collect_inert off).
+  int first_inert(const World& w) const {
+    if constexpr (has_ignores_forever<NodeT>::value) {
+      if (spec_.collect_inert)
+        for (std::size_t i = 0; i < w.nmsg; ++i)
+          if (NodeT::ignores_forever(spec_.team, w.node[w.net[i].msg.to], w.net[i].msg)) return static_cast<int>(i);
+    }
+    return -1;
+  }
+  /// ClusterSpec::collect_inert: removes every in-flight message its receiver ignores forever (all of
+  /// its copies), keeping the others' order. Returns whether it removed any.
+  bool collect_inert(World& w) const {
+    if constexpr (has_ignores_forever<NodeT>::value) {
+      if (!spec_.collect_inert) return false;
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < w.nmsg; ++i) {
+        if (NodeT::ignores_forever(spec_.team, w.node[w.net[i].msg.to], w.net[i].msg)) continue;
+        if (kept != i) w.net[kept] = w.net[i];
+        ++kept;
+      }
+      const bool removed = kept != w.nmsg;
+      w.nmsg = static_cast<std::uint8_t>(kept);
+      return removed;
+    } else {
+      (void)w;
+      return false;
+    }
   }
 
   /// The explorer's fast path: `w` is a copy of `parent`, a World decoded from the canonical encoding
@@ -369,7 +426,7 @@ class Cluster {
                                  const Action& a, StepEffects& eff, Delta& d, std::uint8_t* out, std::size_t& len,
                                  bool& built, std::uint64_t& fp) const {
     if (step(w, a, eff) == StepStatus::blocked) return StepStatus::blocked;
-    bool full = !delta_ok_ || a.kind == ActionKind::crash || a.kind == ActionKind::partition ||
+    bool full = collect_inert(w) || !delta_ok_ || a.kind == ActionKind::crash || a.kind == ActionKind::partition ||
                 a.kind == ActionKind::advance || a.wide;  // wide: every value above the new one moved
     if (full ? canonical_values(w) : actor_canonical_values(w, eff.actor)) full = true;
     if (!full && prepare_delta(parent, ph, w, a, eff.actor, d, fp)) {
@@ -473,7 +530,7 @@ class Cluster {
   /// re-sends absorbed; symmetry and ordered timers already exclude the delta path).
   bool caches_steps() const {
     return delta_ok_ && spec_.bounds.timing == TimingModel::async && spec_.lamport_renaming &&
-           spec_.bounds.absorb_resends;
+           spec_.bounds.absorb_resends && !spec_.collect_inert;
   }
   enum class Cached : std::uint8_t { ok, blocked, full_path };
 
@@ -844,6 +901,7 @@ class Cluster {
 
   /// Maps a World to the canonical representative of its abstract state (idempotent).
   void canonicalise(World& w) const {
+    collect_inert(w);
     canonical_values(w);
     normalise_network(w);
   }
