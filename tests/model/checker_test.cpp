@@ -208,8 +208,11 @@ TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
     std::uint8_t drops, dups, crashes, partitions;
     TimingModel timing;
     bool fifo = false;
+    bool collect_inert = false;
   };
   for (const Case& k : {Case{Variant::hardened, 1, 0, 0, 0, TimingModel::async}, Case{Variant::hardened, 0, 1, 0, 0, TimingModel::async},
+                        Case{Variant::hardened, 1, 1, 0, 0, TimingModel::async, false, true},
+                        Case{Variant::hardened, 0, 0, 1, 0, TimingModel::async, false, true},
                         Case{Variant::hardened, 0, 0, 1, 0, TimingModel::async}, Case{Variant::paper_rollback, 1, 1, 0, 1, TimingModel::async},
                         Case{Variant::paper_resend, 0, 1, 1, 0, TimingModel::bounded},
                         Case{Variant::hardened, 0, 0, 0, 0, TimingModel::ordered_timers},
@@ -222,6 +225,7 @@ TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
     s.bounds.partitions = k.partitions;
     s.bounds.timing = k.timing;
     s.bounds.fifo = k.fifo;
+    s.collect_inert = k.collect_inert;
     SearchOptions det;
     det.check_determinism = true;
     det.liveness = false;
