@@ -137,7 +137,6 @@ struct World {
 
 enum class StepStatus : std::uint8_t { ok, blocked };
 
-/// Checks that a spec is usable; returns an error message or empty.
 /// Whether a node type states which messages it ignores forever (Node does; the test mutants do not).
 template <class NodeT, class = void>
 struct has_ignores_forever : std::false_type {};
@@ -147,6 +146,7 @@ struct has_ignores_forever<NodeT, std::void_t<decltype(NodeT::ignores_forever(st
                                                                                std::declval<const Message&>()))>>
     : std::true_type {};
 
+/// Checks that a spec is usable; returns an error message or empty.
 inline std::string check_spec(const ClusterSpec& s) {
   if (const char* e = check_config(s.team)) return e;
   if (s.team.robots > 15) return "the explorer handles at most 15 robots";
