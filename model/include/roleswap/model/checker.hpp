@@ -415,25 +415,21 @@ class Checker {
         if (n++ == k) chosen = a;
       });
       if (!chosen) throw std::runtime_error("replay: step index out of range");
-      StepEffects eff;
-      World next;
-      next.assign(w);
-      if (c.apply_keeping_inert(next, *chosen, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
-      r.actions.push_back(*chosen);
-      r.effects.push_back(eff);
-      r.worlds.push_back(next);
-      w.assign(next);
-      // The search removed the inert messages with the step (ClusterSpec::collect_inert); the trace
-      // delivers them, so that it is a run of the unreduced model (which replay files are).
-      for (int i; (i = c.first_inert(w)) >= 0;) {
-        const Action deliver{ActionKind::deliver, w.net[static_cast<std::size_t>(i)].msg.to, static_cast<std::uint16_t>(i)};
+      auto take = [&](const Action& a) {
+        StepEffects eff;
+        World next;
         next.assign(w);
-        if (c.apply_keeping_inert(next, deliver, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
-        r.actions.push_back(deliver);
+        if (c.apply_keeping_inert(next, a, eff) != StepStatus::ok) throw std::runtime_error("replay: step blocked");
+        r.actions.push_back(a);
         r.effects.push_back(eff);
         r.worlds.push_back(next);
         w.assign(next);
-      }
+      };
+      take(*chosen);
+      // The search removed the inert messages with the step (ClusterSpec::collect_inert); the trace
+      // delivers them, so that it is a run of the unreduced model (which replay files are).
+      for (int i; (i = c.first_inert(w)) >= 0;)
+        take(Action{ActionKind::deliver, w.net[static_cast<std::size_t>(i)].msg.to, static_cast<std::uint16_t>(i)});
     }
     return r;
   }

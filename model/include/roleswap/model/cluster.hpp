@@ -302,31 +302,24 @@ class Cluster {
 
   /// The index of an in-flight message its receiver ignores forever, or -1 (none, or collect_inert off).
   int first_inert(const World& w) const {
-    if constexpr (has_ignores_forever<NodeT>::value) {
-      if (spec_.collect_inert)
-        for (std::size_t i = 0; i < w.nmsg; ++i)
-          if (NodeT::ignores_forever(spec_.team, w.node[w.net[i].msg.to], w.net[i].msg)) return static_cast<int>(i);
-    }
+    if (spec_.collect_inert)
+      for (std::size_t i = 0; i < w.nmsg; ++i)
+        if (inert(w, i)) return static_cast<int>(i);
     return -1;
   }
   /// ClusterSpec::collect_inert: removes every in-flight message its receiver ignores forever (all of
   /// its copies), keeping the others' order. Returns whether it removed any.
   bool collect_inert(World& w) const {
-    if constexpr (has_ignores_forever<NodeT>::value) {
-      if (!spec_.collect_inert) return false;
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < w.nmsg; ++i) {
-        if (NodeT::ignores_forever(spec_.team, w.node[w.net[i].msg.to], w.net[i].msg)) continue;
-        if (kept != i) w.net[kept] = w.net[i];
-        ++kept;
-      }
-      const bool removed = kept != w.nmsg;
-      w.nmsg = static_cast<std::uint8_t>(kept);
-      return removed;
-    } else {
-      (void)w;
-      return false;
+    if (!spec_.collect_inert) return false;
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < w.nmsg; ++i) {
+      if (inert(w, i)) continue;
+      if (kept != i) w.net[kept] = w.net[i];
+      ++kept;
     }
+    const bool removed = kept != w.nmsg;
+    w.nmsg = static_cast<std::uint8_t>(kept);
+    return removed;
   }
 
   /// The explorer's fast path: `w` is a copy of `parent`, a World decoded from the canonical encoding
@@ -1429,6 +1422,17 @@ class Cluster {
   static void erase_at(World& w, std::size_t i) {
     for (std::size_t j = i + 1; j < w.nmsg; ++j) w.net[j - 1] = w.net[j];
     w.nmsg = static_cast<std::uint8_t>(w.nmsg - 1);
+  }
+  // Whether w.net[i]'s receiver ignores it forever (collect_inert; the constructor refuses node types
+  // without the rule, so false for them is never used).
+  bool inert(const World& w, std::size_t i) const {
+    if constexpr (has_ignores_forever<NodeT>::value) {
+      const Message& m = w.net[i].msg;
+      return NodeT::ignores_forever(spec_.team, w.node[m.to], m);
+    } else {
+      (void)w, (void)i;
+      return false;
+    }
   }
   static void remove_copy(World& w, std::size_t i) {
     if (w.net[i].count > 1)
