@@ -242,15 +242,19 @@ TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
 TEST(ModelModes, StepCacheAgreesWithFullPath) {
   // The cache of local steps (Cluster::apply_cached) must give the same search as running the node
   // code on every step: same states, transitions, blocked steps, depth, verdicts and shortest traces.
+  // Also with inert messages collected, where a cached step leaves out what it made inert.
   struct Case {
     Variant v;
     std::uint8_t drops, dups, crashes, partitions;
     bool fifo, liveness;
     std::uint32_t initiators;
+    bool collect_inert = false;
   };
   for (const Case& k : {Case{Variant::hardened, 1, 1, 0, 0, false, true, 1}, Case{Variant::hardened, 0, 0, 1, 0, false, false, 3},
                         Case{Variant::paper_resend, 1, 0, 0, 0, false, true, 3}, Case{Variant::paper_rollback, 0, 1, 0, 1, false, false, 1},
-                        Case{Variant::hardened, 1, 0, 0, 0, true, false, 1}, Case{Variant::paper_rollback, 1, 1, 0, 0, true, true, 1}}) {
+                        Case{Variant::hardened, 1, 0, 0, 0, true, false, 1}, Case{Variant::paper_rollback, 1, 1, 0, 0, true, true, 1},
+                        Case{Variant::hardened, 1, 1, 0, 0, false, false, 3, true},
+                        Case{Variant::hardened, 0, 1, 1, 0, false, false, 3, true}}) {
     ClusterSpec s = small(k.v, k.v == Variant::hardened && k.crashes ? 2 : 3, k.initiators);
     s.bounds.drops = k.drops;
     s.bounds.dups = k.dups;
@@ -258,13 +262,14 @@ TEST(ModelModes, StepCacheAgreesWithFullPath) {
     s.bounds.partitions = k.partitions;
     s.bounds.fifo = k.fifo;
     s.bounds.channel_capacity = 2;  // some steps wait on a full link: the cache must block them too
+    s.collect_inert = k.collect_inert;
     SearchOptions cached;
     cached.liveness = k.liveness;
     cached.max_states = 150'000;
     SearchOptions full = cached;
     full.step_cache = false;
     const auto a = check(s, cached), b = check(s, full);
-    const std::string what = std::string(to_string(k.v)) + (k.fifo ? " fifo" : "");
+    const std::string what = std::string(to_string(k.v)) + (k.fifo ? " fifo" : "") + (k.collect_inert ? " collect" : "");
     EXPECT_GT(a.cached_steps, a.transitions / 2) << what;
     EXPECT_EQ(b.cached_steps, 0u) << what;
     EXPECT_EQ(a.states, b.states) << what;

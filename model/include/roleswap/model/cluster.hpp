@@ -410,6 +410,7 @@ class Cluster {
     bool on_message = false, removed = false, durable_too = false;
     std::uint16_t arg = 0;
     std::uint8_t nfresh = 0, nmsg = 0, parent_nmsg = 0;
+    std::uint64_t gone = 0;  ///< collect_inert: parent messages (by index, not the acted-on one) left out
   };
 
   /// apply_encoded() without building the record where it can: gives the successor's fingerprint and
@@ -453,6 +454,7 @@ class Cluster {
   struct ParentValues {
     std::uint64_t nodes_but[kMaxRobots];  ///< value_bits of the node and durable records of every robot but r
     std::uint64_t msgs_but[kMaxInFlight];  ///< ... of every in-flight message but j
+    std::uint64_t msg[kMaxInFlight];       ///< ... of in-flight message j
     std::uint64_t msgs = 0;                ///< ... of every in-flight message
     std::uint64_t nodes = 0;               ///< ... of every robot's records
     bool big = false;                     ///< a Lamport value of 64 or more: no cached steps from here
@@ -460,7 +462,8 @@ class Cluster {
   };
   void parent_values(const World& w, ParentValues& pv) const {
     pv.big = false;
-    std::uint64_t node[kMaxRobots], msg[kMaxInFlight];
+    std::uint64_t node[kMaxRobots];
+    std::uint64_t* msg = pv.msg;
     for (RobotId r = 0; r < n_; ++r) node[r] = value_bits(w.node[r], pv.big) | value_bits(w.durable[r], pv.big);
     std::memset(pv.load, 0, std::size_t{n_} * n_);
     for (std::size_t i = 0; i < w.nmsg; ++i) {
@@ -502,7 +505,8 @@ class Cluster {
     bool cacheable = false;  ///< false: the step is taken on the full path every time
     std::uint64_t node[kMaxNodeWords], durable[kMaxDurableWords];
     std::uint64_t node_hash = 0, durable_hash = 0;
-    std::uint64_t values = 0;  ///< value_bits of the new records and messages
+    std::uint64_t values = 0;       ///< value_bits of the new records and messages
+    std::uint64_t node_values = 0;  ///< ... of the new records alone
     std::uint8_t nfresh = 0;
     std::uint64_t fresh[kFresh][kMaxMsgWords];  ///< the messages sent, in the order sent
     NodeState after{};         ///< the robot after the step (its facts for the properties)
@@ -523,7 +527,7 @@ class Cluster {
   /// re-sends absorbed; symmetry and ordered timers already exclude the delta path).
   bool caches_steps() const {
     return delta_ok_ && spec_.bounds.timing == TimingModel::async && spec_.lamport_renaming &&
-           spec_.bounds.absorb_resends && !spec_.collect_inert;
+           spec_.bounds.absorb_resends && !(spec_.collect_inert && spec_.bounds.fifo);
   }
   enum class Cached : std::uint8_t { ok, blocked, full_path };
 
@@ -554,11 +558,18 @@ class Cluster {
     // The Lamport values after the step: canonical already, or the full path renames them.
     // (The robot's old records are replaced, and a delivered message's last copy leaves the network.)
     const bool removed = removes_message(ph, a);
-    const std::uint64_t values = 1 | e.values | pv.nodes_but[actor] | (removed ? pv.msgs_but[a.arg] : pv.msgs);
+    // collect_inert: what the step leaves inert is not part of the successor (`gone`, `kept`).
+    std::uint64_t gone = 0;
+    std::uint64_t kept[LocalStep::kFresh][kMaxMsgWords];
+    std::size_t nkept = e.nfresh;
+    std::uint64_t values = 1 | pv.nodes_but[actor];
+    if (!spec_.collect_inert) values |= e.values | (removed ? pv.msgs_but[a.arg] : pv.msgs);
+    else if (!inert_after_cached(parent, pv, a, e, removed, gone, kept, nkept, values)) return Cached::full_path;
     if (!gaps_canonical(values)) return Cached::full_path;
+    const std::size_t sent_nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh;
     // The delta, as prepare_delta builds it: the header (the message count, and an initiation's
     // budget), the robot's records, the network.
-    const std::size_t nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh;
+    const std::size_t nmsg = sent_nmsg - static_cast<std::size_t>(__builtin_popcountll(gone)) - (e.nfresh - nkept);
     std::memcpy(d.header, prec, 8 * L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
     if (a.kind == ActionKind::initiate)
@@ -572,10 +583,13 @@ class Cluster {
       std::memcpy(d.durable, e.durable, sizeof d.durable);
       h += e.durable_hash - ph.durable[actor];
     }
-    if (!delta_messages(parent.nmsg, ph, a, e.fresh, e.nfresh, d, h)) return Cached::full_path;
+    if (!(spec_.collect_inert ? delta_messages(parent.nmsg, ph, a, kept, nkept, d, h, gone)
+                              : delta_messages(parent.nmsg, ph, a, e.fresh, e.nfresh, d, h)))
+      return Cached::full_path;
     // No new message merges with one in flight (delta_messages), so each one adds a record and adds
-    // to its link's load (absorb()'s bounds).
-    if (nmsg > kMaxInFlight) return Cached::blocked;
+    // to its link's load (absorb()'s bounds). Whether the step waits is decided before inert messages
+    // leave the network, as in step_plain.
+    if (sent_nmsg > kMaxInFlight) return Cached::blocked;
     std::uint8_t load[kMaxRobots * kMaxRobots];
     std::memcpy(load, pv.load, std::size_t{n_} * n_);
     if (a.kind == ActionKind::deliver) --load[link_of(ph.key[a.arg])];
@@ -585,6 +599,39 @@ class Cluster {
     len = record_length(durable, nmsg);
     step = &e;
     return Cached::ok;
+  }
+
+  // collect_inert on a cached step. Only the actor changed, so only messages to it can have become
+  // inert (every other in-flight message was not inert in the parent, whose receiver is unchanged),
+  // plus the new ones. Sets `gone` (the parent's messages the actor now ignores forever, the delivered
+  // message's remaining copies included) and `kept` (the new messages their receivers do not ignore,
+  // in the order sent), and adds to `values` the Lamport value bits of the actor's records and of every
+  // message that stays. False: the full path decides (an inert message the robot sent itself, which
+  // could merge with one in flight).
+  bool inert_after_cached(const World& parent, const ParentValues& pv, const Action& a, const LocalStep& e,
+                          bool removed, std::uint64_t& gone, std::uint64_t (*kept)[kMaxMsgWords], std::size_t& nkept,
+                          std::uint64_t& values) const {
+    const RobotId actor = a.robot;
+    values |= e.node_values;
+    gone = 0;
+    for (std::size_t j = 0; j < parent.nmsg; ++j) {
+      if (removed && j == a.arg) continue;
+      const Message& m = parent.net[j].msg;
+      if (m.to == actor && ignored_by(e.after, m)) gone |= std::uint64_t{1} << j;
+      else values |= pv.msg[j];
+    }
+    nkept = 0;
+    bool big = false;
+    for (std::size_t k = 0; k < e.nfresh; ++k) {
+      BitReader br{reinterpret_cast<const std::uint8_t*>(e.fresh[k])};
+      InFlight f;
+      decode_message(br, f);
+      if (f.msg.to == actor) return false;
+      if (ignored_by(parent.node[f.msg.to], f.msg)) continue;
+      values |= value_bits(f.msg, big);
+      std::memcpy(kept[nkept++], e.fresh[k], sizeof kept[0]);
+    }
+    return true;
   }
 
   // A drop or a duplication: no robot's code runs; the header (budget, message count) and the acted-on
@@ -737,7 +784,7 @@ class Cluster {
     abstract_time(node[r]);
     if (!durable) dur[r] = Durable{};
     bool big = false;
-    e.values = value_bits(node[r], big) | value_bits(dur[r], big);
+    e.values = e.node_values = value_bits(node[r], big) | value_bits(dur[r], big);
     std::uint64_t bad = 0;
     {
       BitWriter nw{e.node};
@@ -1426,11 +1473,14 @@ class Cluster {
   // Whether w.net[i]'s receiver ignores it forever (collect_inert; the constructor refuses node types
   // without the rule, so false for them is never used).
   bool inert(const World& w, std::size_t i) const {
+    const Message& m = w.net[i].msg;
+    return ignored_by(w.node[m.to], m);
+  }
+  bool ignored_by(const NodeState& receiver, const Message& m) const {
     if constexpr (has_ignores_forever<NodeT>::value) {
-      const Message& m = w.net[i].msg;
-      return NodeT::ignores_forever(spec_.team, w.node[m.to], m);
+      return NodeT::ignores_forever(spec_.team, receiver, m);
     } else {
-      (void)w, (void)i;
+      (void)receiver, (void)m;
       return false;
     }
   }
@@ -1678,7 +1728,8 @@ class Cluster {
   // order they were sent), into `d` and the fingerprint `h`. False when a new message is another copy
   // of one in flight.
   bool delta_messages(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a,
-                      const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h) const {
+                      const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h,
+                      std::uint64_t gone = 0) const {
     const Layout& L = lay_;
     const bool fifo = spec_.bounds.fifo;
     const std::size_t mw = L.msg_words;
@@ -1709,6 +1760,20 @@ class Cluster {
             h += component_hash(ph.key[j], mw, kTagMessage + ph.pos[j] - 1) - ph.msg[j];
         }
       }
+    }
+    // collect_inert: messages that leave the network with the step (never with FIFO links).
+    d.gone = 0;
+    for (std::uint64_t g = gone; g != 0; g &= g - 1) {
+      const auto j = static_cast<std::size_t>(__builtin_ctzll(g));
+      if (d.on_message && j == a.arg) {  // the acted-on message's remaining copies
+        if (d.removed) continue;
+        h -= component_hash(d.changed, mw, kTagMessage);
+        d.removed = true;
+      } else {
+        h -= ph.msg[j];
+        d.gone |= std::uint64_t{1} << j;
+      }
+      --base;
     }
     if (nfresh > kMaxFresh) return false;
     d.nfresh = static_cast<std::uint8_t>(nfresh);
@@ -1773,6 +1838,7 @@ class Cluster {
     std::size_t f = 0;
     std::uint64_t old[kMaxMsgWords] = {0, 0};
     for (std::size_t j = 0; j < d.parent_nmsg; ++j) {
+      if ((d.gone >> j) & 1) continue;
       if (d.on_message && j == d.arg) {
         if (d.removed) continue;
         std::memcpy(old, d.changed, sizeof old);
