@@ -507,6 +507,36 @@ TEST(ModelModes, CollectInertAgreesWithUnreduced) {
   EXPECT_EQ(verdict_of(live, Property::L1), Verdict::unchecked);
 }
 
+TEST(ModelModes, MemoryBoundCoversTheLivenessCheck) {
+  // The memory bound counts what the liveness check allocates after the search (per state about 54
+  // bytes), so a bound that the search structures alone fit in, but not with the liveness check,
+  // ends "incomplete" before the check instead of running past the bound.
+  ClusterSpec s = small(Variant::hardened, 3);
+  s.bounds.drops = 1;
+  SearchOptions free_run;
+  free_run.max_memory_bytes = 0;
+  const auto full = check(s, free_run);
+  ASSERT_TRUE(full.complete);
+  ASSERT_GT(full.edges, 0u);
+  ASSERT_GT(full.states, 10'000u);
+  // The visited set, the frontier's peak, the parent log and the edges, as allocated at the end.
+  const auto search_only = static_cast<std::uint64_t>(full.visited_bytes) + full.peak_frontier + 2 * 6 * full.states +
+                           2 * sizeof(std::uint32_t) * 4 * full.edges + 2 * 2 * full.states;
+  SearchOptions bounded = free_run;
+  bounded.max_memory_bytes = search_only + 20 * full.states;  // less than the liveness check's share
+  const auto stopped = check(s, bounded);
+  EXPECT_FALSE(stopped.complete);
+  EXPECT_EQ(stopped.stop_reason, "memory bound reached");
+  EXPECT_EQ(verdict_of(stopped, Property::L1), Verdict::incomplete);
+  EXPECT_EQ(verdict_of(stopped, Property::L2), Verdict::incomplete);
+  SearchOptions roomy = free_run;
+  roomy.max_memory_bytes = search_only + 60 * full.states + 16 * full.edges;
+  const auto done = check(s, roomy);
+  EXPECT_TRUE(done.complete) << done.stop_reason;
+  EXPECT_EQ(done.states, full.states);
+  EXPECT_EQ(verdict_of(done, Property::L2), verdict_of(full, Property::L2));
+}
+
 TEST(ModelModes, CollectInertIsRefusedWhereUnsound) {
   ClusterSpec s = small(Variant::hardened, 2);
   s.collect_inert = true;

@@ -14,6 +14,7 @@
 #include <tbb/task_arena.h>
 #include <xxhash.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -842,9 +843,7 @@ class Checker {
                      static_cast<unsigned long long>(states), static_cast<double>(states) / el, fstates,
                      static_cast<double>(fbytes) / 1e6, depth, el);
       }
-      if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + parents_.size() * sizeof(detail::Parent) +
-                                           edges_.size() * sizeof(detail::Edge) >
-                                       opt_.max_memory_bytes) {
+      if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + search_memory_bytes(graph) > opt_.max_memory_bytes) {
         res_.stop_reason = "memory bound reached";
         stopped = true;
       }
@@ -1299,17 +1298,32 @@ class Checker {
     return p;
   }
 
+  // What the search holds besides the visited set and the frontier (allocated sizes), plus, with the
+  // liveness graph, what liveness() will allocate on top of it, so that the memory bound stops the
+  // search before the liveness check could pass it: per state the CSR offsets (8 bytes), Tarjan's
+  // index and low (8), its flags (2), the vertex lists (`all`, `busy`, `rest`, a component: 16) and
+  // its stacks (`stack` 4, `call` 16); depth-first edges are not in source order, and stable_sort's
+  // buffer holds half of them.
+  std::size_t search_memory_bytes(bool graph) const {
+    std::size_t b = parents_.capacity() * sizeof(detail::Parent);
+    if (!graph) return b;
+    b += edges_.capacity() * sizeof(detail::Edge) + busy_.capacity() * sizeof(busy_[0]);
+    b += parents_.size() * 54;
+    if (opt_.search != SearchKind::bfs) b += edges_.size() / 2 * sizeof(detail::Edge);
+    return b;
+  }
+
   void liveness() {
     const std::size_t n = parents_.size();
+    // The edges in source order are the CSR's edge array (breadth-first search adds them in that
+    // order already: no second copy).
+    const auto by_src = [](const detail::Edge& a, const detail::Edge& b) { return a.src < b.src; };
+    if (!std::is_sorted(edges_.begin(), edges_.end(), by_src)) std::stable_sort(edges_.begin(), edges_.end(), by_src);
+    csr_ = std::move(edges_);
+    edges_.clear();
     offsets_.assign(n + 1, 0);
-    for (const auto& e : edges_) ++offsets_[e.src + 1];
+    for (const auto& e : csr_) ++offsets_[e.src + 1];
     for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] += offsets_[i];
-    csr_.resize(edges_.size());
-    {
-      std::vector<std::uint64_t> fill(offsets_.begin(), offsets_.end() - 1);
-      for (const auto& e : edges_) csr_[fill[e.src]++] = e;
-    }
-    std::vector<detail::Edge>().swap(edges_);
     index_.assign(n, 0);
     low_.assign(n, 0);
     on_stack_.assign(n, 0);
