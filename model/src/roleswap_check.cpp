@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
   app.add_option("--search", search, "bfs | dfs | random")->capture_default_str();
   app.add_flag("--symmetry", symmetry, "reduce by permutations of unpinned roles");
   app.add_flag("--collect-inert", collect_inert,
-               "safety-only reduction (hardened, async): deliver at once every message its receiver ignores forever; "
+               "safety-only reduction (hardened variant): deliver at once every message its receiver ignores forever; "
                "liveness is not checked");
   app.add_option("--max-states", max_states, "stop (incomplete) after this many states; 0 = no bound");
   app.add_option("--max-memory-mb", max_memory_mb,

@@ -380,11 +380,13 @@ TEST(ModelInert, IgnoredMessagesStayIgnoredOnEveryReachableState) {
     std::uint32_t initiators;
     std::uint8_t retries, drops, dups, crashes, repairs;
     bool fifo;
+    TimingModel timing = TimingModel::async;
   };
-  // (Unreduced sizes: 125,331, 44,901, 99,056 states; the last two are smaller.)
+  // (Unreduced sizes: 125,331, 44,901, 99,056 states; the others are smaller.)
   for (const Case& k : {Case{3, 1, 0, 1, 0, 0, 0, false}, Case{2, 3, 0, 0, 0, 0, 0, false},
                         Case{2, 1, 0, 0, 0, 1, 1, false}, Case{2, 3, 0, 0, 1, 0, 0, false},
-                        Case{2, 3, 0, 1, 0, 0, 0, true}}) {
+                        Case{2, 3, 0, 1, 0, 0, 0, true}, Case{2, 3, 0, 1, 0, 0, 0, false, TimingModel::ordered_timers},
+                        Case{2, 1, 0, 0, 1, 1, 1, false, TimingModel::bounded}}) {
     ClusterSpec s = small(Variant::hardened, k.robots, k.initiators);
     s.team.timing.lock_retries = k.retries;
     s.team.timing.max_repairs = k.repairs;
@@ -393,8 +395,10 @@ TEST(ModelInert, IgnoredMessagesStayIgnoredOnEveryReachableState) {
     s.bounds.dups = k.dups;
     s.bounds.crashes = k.crashes;
     s.bounds.fifo = k.fifo;
+    s.bounds.timing = k.timing;
     const std::string what = "robots " + std::to_string(k.robots) + " drops " + std::to_string(k.drops) + " dups " +
-                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo" : "");
+                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo " : " ") +
+                             to_string(k.timing);
     const Cluster<Node> c(s);
     const TeamConfig& cfg = c.team();
     std::vector<std::uint8_t> buf(c.max_encoded_size());
@@ -419,7 +423,7 @@ TEST(ModelInert, IgnoredMessagesStayIgnoredOnEveryReachableState) {
         StepEffects eff;
         ASSERT_EQ(c.step(d, Action{ActionKind::deliver, m.to, i}, eff), StepStatus::ok) << what;
         bool refused = d.node[m.to] == w.node[m.to] && d.durable[m.to] == w.durable[m.to] && eff.out.messages.empty() &&
-                       !eff.out.persist && !eff.stale_acted;
+                       !eff.out.persist && !eff.stale_acted && d.timer_rank == w.timer_rank;
         for (const Event& e : eff.out.events) refused = refused && e.kind == EventKind::message_rejected;
         if (!refused) {
           ADD_FAILURE() << what << ": a message named ignored-forever acts: " << to_string(m.type) << " to robot "
@@ -459,12 +463,17 @@ TEST(ModelModes, CollectInertAgreesWithUnreduced) {
     std::uint32_t initiators;
     std::uint8_t drops, dups, crashes, repairs;
     bool fifo;
+    TimingModel timing = TimingModel::async;
   };
   // (Unreduced: 47,666, 213,401, 567,971, 306,528 (S2 broken: no repair after the crash), 742,846
-  // (FIFO: a deadlock on the channel bound), 99,056 and 44,901 states.)
+  // (FIFO: a deadlock on the channel bound), 99,056 and 44,901 states; ordered timers: 120,392 and
+  // 1,021 (S2 broken); bounded: 10,206 and 549 (S2 broken).)
   for (const Case& k : {Case{3, 1, 0, 0, 0, 0, false}, Case{3, 1, 2, 0, 0, 0, false}, Case{3, 1, 0, 1, 0, 0, false},
                         Case{3, 1, 0, 0, 1, 0, false}, Case{3, 1, 0, 0, 0, 0, true}, Case{2, 1, 0, 0, 1, 1, false},
-                        Case{2, 3, 0, 0, 0, 0, false}}) {
+                        Case{2, 3, 0, 0, 0, 0, false}, Case{2, 3, 1, 0, 0, 0, false, TimingModel::ordered_timers},
+                        Case{2, 1, 0, 0, 1, 0, false, TimingModel::ordered_timers},
+                        Case{3, 1, 0, 0, 0, 0, false, TimingModel::bounded},
+                        Case{2, 1, 0, 0, 1, 0, false, TimingModel::bounded}}) {
     ClusterSpec s = small(Variant::hardened, k.robots, k.initiators);
     s.team.timing.max_repairs = k.repairs;
     s.team.timing.auto_repair = k.crashes == 0 || k.repairs > 0;  // no repair: S2 breaks after a crash
@@ -472,10 +481,12 @@ TEST(ModelModes, CollectInertAgreesWithUnreduced) {
     s.bounds.dups = k.dups;
     s.bounds.crashes = k.crashes;
     s.bounds.fifo = k.fifo;
+    s.bounds.timing = k.timing;
     ClusterSpec reduced_spec = s;
     reduced_spec.collect_inert = true;
     const std::string what = "robots " + std::to_string(k.robots) + " drops " + std::to_string(k.drops) + " dups " +
-                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo" : "");
+                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo " : " ") +
+                             to_string(k.timing);
     SearchOptions opt;
     opt.liveness = false;
     const auto plain = check(s, opt), reduced = check(reduced_spec, opt);
@@ -538,12 +549,13 @@ TEST(ModelModes, MemoryBoundCoversTheLivenessCheck) {
 }
 
 TEST(ModelModes, CollectInertIsRefusedWhereUnsound) {
+  // (Every timing model allows it: deliveries never wait, and an ignored one changes no timer.)
   ClusterSpec s = small(Variant::hardened, 2);
   s.collect_inert = true;
-  s.bounds.timing = TimingModel::bounded;
-  EXPECT_NE(check_spec(s), "");
-  s.bounds.timing = TimingModel::ordered_timers;
-  EXPECT_NE(check_spec(s), "");
+  for (TimingModel t : {TimingModel::async, TimingModel::ordered_timers, TimingModel::bounded}) {
+    s.bounds.timing = t;
+    EXPECT_EQ(check_spec(s), "") << to_string(t);
+  }
   ClusterSpec paper = small(Variant::paper_rollback, 2);
   paper.collect_inert = true;
   EXPECT_NE(check_spec(paper), "");

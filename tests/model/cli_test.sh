@@ -131,7 +131,8 @@ printf 'robots = 3\ninitiators = [0, 9]\n' > "$dir/init.toml"
 expect 2 --config "$dir/init.toml"
 grep -q -- "'initiators' must be between 0 and 2" "$dir/err.txt" || { echo "FAIL: file initiator wording"; cat "$dir/err.txt"; fail=1; }
 # --collect-inert: the reduced count, the flag in the report, a trace that replays on the unreduced
-# model (the collected messages are delivered in it), and the models where it is refused.
+# model (the collected messages are delivered in it; also under bounded timing), and the refusal of
+# the paper's variants.
 expect 0 --variant hardened "${small[@]}" --no-liveness --collect-inert --json "$dir/inert.json"
 python3 - "$dir/inert.json" <<'PY' || fail=1
 import json, sys
@@ -141,7 +142,10 @@ PY
 expect 1 --variant hardened "${small[@]}" --crash 1 --no-repair --no-liveness --collect-inert --trace-out "$dir/inert"
 expect 1 --replay "$dir/inert.S2.replay.json"
 grep -q "reproduced: S2" "$dir/out.txt" || { echo "FAIL: --collect-inert trace did not replay"; cat "$dir/out.txt"; fail=1; }
-expect 2 --collect-inert --timing bounded
-grep -q "needs async timing" "$dir/err.txt" || { echo "FAIL: --collect-inert with bounded timing"; cat "$dir/err.txt"; fail=1; }
+expect 1 --variant hardened --robots 2 --initiators 0 --attempts 1 --resends 1 --retries 0 --proposals changing \
+  --timing bounded --crash 1 --no-repair --no-liveness --collect-inert --trace-out "$dir/inertb"
+expect 1 --replay "$dir/inertb.S2.replay.json"
+grep -q "reproduced: S2" "$dir/out.txt" || { echo "FAIL: bounded --collect-inert trace did not replay"; cat "$dir/out.txt"; fail=1; }
 expect 2 --collect-inert --variant paper-resend
+grep -q "needs the hardened variant" "$dir/err.txt" || { echo "FAIL: --collect-inert with a paper variant"; cat "$dir/err.txt"; fail=1; }
 exit $fail

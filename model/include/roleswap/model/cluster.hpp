@@ -159,8 +159,6 @@ inline std::string check_spec(const ClusterSpec& s) {
   }
   for (const Assignment& a : s.proposals)
     if (check_assignment(s.team, a) != AssignmentError::ok) return "a proposal is not a valid complete assignment";
-  if (s.collect_inert && s.bounds.timing != TimingModel::async)
-    return "collecting inert messages needs async timing (under the other models a delivery may have to wait)";
   if (s.collect_inert && s.team.variant != Variant::hardened)
     return "collecting inert messages needs the hardened variant (the paper's robots have no such rules)";
   return {};
