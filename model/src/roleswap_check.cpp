@@ -89,16 +89,20 @@ int main(int argc, char** argv) {
   CLI::App app{"roleswap-check: exhaustive interleaving explorer (explicit-state model checker) over the real roleswap protocol code"};
   std::string variant = "hardened", pinned, initiators = "all", timing = "async", search = "bfs";
   std::string json_out, trace_out, config_file, replay_file;
-  int robots = 4, roles = 0, attempts = 1, drops = 0, dups = 0, crashes = 0, partitions = 0, capacity = 4;
-  int max_delay = 1, drift = 0;
-  long long quantum_us = 50'000;
+  // Defaults are the library's (Bounds, SearchOptions), so that the CLI and ClusterSpec{} agree.
+  const Bounds bound_defaults{};
+  const SearchOptions search_defaults{};
+  int robots = 4, roles = 0, attempts = bound_defaults.attempts, drops = bound_defaults.drops, dups = bound_defaults.dups,
+      crashes = bound_defaults.crashes, partitions = bound_defaults.partitions, capacity = bound_defaults.channel_capacity;
+  int max_delay = bound_defaults.max_delay, drift = bound_defaults.drift;
+  long long quantum_us = bound_defaults.quantum_us;
   bool fifo = false, symmetry = false, exact = false, no_liveness = false, determinism = false, progress = false, no_step_cache = false;
   bool no_repair = false, stop_at_first = false, compact = false, collect_inert = false;
   int resends = -1, retries = -1, repairs = 0;
   std::string proposals = "all";
-  std::uint64_t max_states = 0, max_memory_mb = 0, seed = 1, walks = 10000;
-  std::uint32_t walk_length = 400;
-  std::size_t workers = 1;
+  std::uint64_t max_states = 0, max_memory_mb = 0, seed = search_defaults.seed, walks = search_defaults.walks;
+  std::uint32_t walk_length = search_defaults.walk_length;
+  std::size_t workers = search_defaults.workers;
 
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback")->capture_default_str();
   app.add_option("--robots", robots, "team size N (" + range_text(flag_limit("--robots")) + ")")->capture_default_str();
