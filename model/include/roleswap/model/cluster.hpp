@@ -556,18 +556,29 @@ class Cluster {
     // The Lamport values after the step: canonical already, or the full path renames them.
     // (The robot's old records are replaced, and a delivered message's last copy leaves the network.)
     const bool removed = removes_message(ph, a);
-    // collect_inert: what the step leaves inert is not part of the successor (`gone`, `kept`).
+    // A re-send of a message in flight merges with it (absorb()): it adds nothing (`merged`).
+    std::uint8_t merged = 0;
+    if (!merged_resends(parent.nmsg, ph, a, e, merged)) return Cached::full_path;
+    const auto nmerged = static_cast<std::size_t>(__builtin_popcount(merged));
+    // The new messages that enter the network (`kept`): not merged, and with collect_inert not
+    // ignored by their receivers; `gone`: the parent's messages the step made inert.
     std::uint64_t gone = 0;
     std::uint64_t kept[LocalStep::kFresh][kMaxMsgWords];
-    std::size_t nkept = e.nfresh;
+    std::size_t nkept = 0;
     std::uint64_t values = 1 | pv.nodes_but[actor];
-    if (!spec_.collect_inert) values |= e.values | (removed ? pv.msgs_but[a.arg] : pv.msgs);
-    else if (!inert_after_cached(parent, pv, a, e, removed, gone, kept, nkept, values)) return Cached::full_path;
+    if (!spec_.collect_inert) {
+      // (A merged message's values are its twin's, which stays.)
+      values |= e.values | (removed ? pv.msgs_but[a.arg] : pv.msgs);
+      for (std::size_t k = 0; k < e.nfresh; ++k)
+        if (!((merged >> k) & 1)) std::memcpy(kept[nkept++], e.fresh[k], sizeof kept[0]);
+    } else if (!inert_after_cached(parent, pv, a, e, removed, merged, gone, kept, nkept, values)) {
+      return Cached::full_path;
+    }
     if (!gaps_canonical(values)) return Cached::full_path;
-    const std::size_t sent_nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh;
+    const std::size_t sent_nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh - nmerged;
     // The delta, as prepare_delta builds it: the header (the message count, and an initiation's
     // budget), the robot's records, the network.
-    const std::size_t nmsg = sent_nmsg - static_cast<std::size_t>(__builtin_popcountll(gone)) - (e.nfresh - nkept);
+    const std::size_t nmsg = sent_nmsg - static_cast<std::size_t>(__builtin_popcountll(gone)) - (e.nfresh - nmerged - nkept);
     std::memcpy(d.header, prec, 8 * L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
     if (a.kind == ActionKind::initiate)
@@ -581,22 +592,38 @@ class Cluster {
       std::memcpy(d.durable, e.durable, sizeof d.durable);
       h += e.durable_hash - ph.durable[actor];
     }
-    if (!(spec_.collect_inert ? delta_messages(parent.nmsg, ph, a, kept, nkept, d, h, gone)
-                              : delta_messages(parent.nmsg, ph, a, e.fresh, e.nfresh, d, h)))
-      return Cached::full_path;
-    // No new message merges with one in flight (delta_messages), so each one adds a record and adds
-    // to its link's load (absorb()'s bounds). Whether the step waits is decided before inert messages
-    // leave the network, as in step_plain.
+    if (!delta_messages(parent.nmsg, ph, a, kept, nkept, d, h, gone)) return Cached::full_path;
+    // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
+    // bounds). Whether the step waits is decided before inert messages leave the network, as in
+    // step_plain.
     if (sent_nmsg > kMaxInFlight) return Cached::blocked;
     std::uint8_t load[kMaxRobots * kMaxRobots];
     std::memcpy(load, pv.load, std::size_t{n_} * n_);
     if (a.kind == ActionKind::deliver) --load[link_of(ph.key[a.arg])];
     for (std::size_t k = 0; k < e.nfresh; ++k)
-      if (++load[link_of(e.fresh[k])] > spec_.bounds.channel_capacity) return Cached::blocked;
+      if (!((merged >> k) & 1) && ++load[link_of(e.fresh[k])] > spec_.bounds.channel_capacity) return Cached::blocked;
     fp = h;
     len = record_length(durable, nmsg);
     step = &e;
     return Cached::ok;
+  }
+
+  // Which of a cached step's new messages (bit k: e.fresh[k]) are re-sends of a message in flight,
+  // which absorb() merges with it (ClusterSpec's absorb_resends, which caches_steps() requires; the
+  // network is unordered there, FIFO keeps the full path's rule). False: the full path decides (a
+  // twin that the step itself delivers or removes; two equal new messages).
+  bool merged_resends(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a, const LocalStep& e,
+                      std::uint8_t& merged) const {
+    merged = 0;
+    if (spec_.bounds.fifo) return true;
+    for (std::size_t k = 0; k < e.nfresh; ++k)
+      for (std::size_t j = 0; j < parent_nmsg; ++j) {
+        if (!key_same_message(e.fresh[k], ph.key[j])) continue;
+        if (a.kind == ActionKind::deliver && j == a.arg) return false;
+        merged = static_cast<std::uint8_t>(merged | 1u << k);
+        break;
+      }
+    return true;
   }
 
   // collect_inert on a cached step. Only the actor changed, so only messages to it can have become
@@ -607,8 +634,8 @@ class Cluster {
   // message that stays. False: the full path decides (an inert message the robot sent itself, which
   // could merge with one in flight).
   bool inert_after_cached(const World& parent, const ParentValues& pv, const Action& a, const LocalStep& e,
-                          bool removed, std::uint64_t& gone, std::uint64_t (*kept)[kMaxMsgWords], std::size_t& nkept,
-                          std::uint64_t& values) const {
+                          bool removed, std::uint8_t merged, std::uint64_t& gone, std::uint64_t (*kept)[kMaxMsgWords],
+                          std::size_t& nkept, std::uint64_t& values) const {
     const RobotId actor = a.robot;
     values |= e.node_values;
     gone = 0;
@@ -621,6 +648,7 @@ class Cluster {
     nkept = 0;
     bool big = false;
     for (std::size_t k = 0; k < e.nfresh; ++k) {
+      if ((merged >> k) & 1) continue;  // its twin in flight stays (its receiver did not change)
       BitReader br{reinterpret_cast<const std::uint8_t*>(e.fresh[k])};
       InFlight f;
       decode_message(br, f);
