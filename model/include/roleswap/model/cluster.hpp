@@ -522,7 +522,8 @@ class Cluster {
     std::vector<LocalStep> slots_;
   };
   /// Whether apply_cached can serve steps of this cluster (the delta path, untimed, renamed numbers,
-  /// re-sends absorbed; symmetry and ordered timers already exclude the delta path).
+  /// re-sends absorbed, no inert messages collected from FIFO links; symmetry and ordered timers
+  /// already exclude the delta path).
   bool caches_steps() const {
     return delta_ok_ && spec_.bounds.timing == TimingModel::async && spec_.lamport_renaming &&
            spec_.bounds.absorb_resends && !(spec_.collect_inert && spec_.bounds.fifo);
@@ -564,13 +565,19 @@ class Cluster {
     // ignored by their receivers; `gone`: the parent's messages the step made inert.
     std::uint64_t gone = 0;
     std::uint64_t kept[LocalStep::kFresh][kMaxMsgWords];
+    const std::uint64_t(*added)[kMaxMsgWords] = kept;
     std::size_t nkept = 0;
     std::uint64_t values = 1 | pv.nodes_but[actor];
     if (!spec_.collect_inert) {
       // (A merged message's values are its twin's, which stays.)
       values |= e.values | (removed ? pv.msgs_but[a.arg] : pv.msgs);
-      for (std::size_t k = 0; k < e.nfresh; ++k)
-        if (!((merged >> k) & 1)) std::memcpy(kept[nkept++], e.fresh[k], sizeof kept[0]);
+      if (merged == 0) {
+        added = e.fresh;
+        nkept = e.nfresh;
+      } else {
+        for (std::size_t k = 0; k < e.nfresh; ++k)
+          if (!((merged >> k) & 1)) std::memcpy(kept[nkept++], e.fresh[k], sizeof kept[0]);
+      }
     } else if (!inert_after_cached(parent, pv, a, e, removed, merged, gone, kept, nkept, values)) {
       return Cached::full_path;
     }
@@ -592,7 +599,7 @@ class Cluster {
       std::memcpy(d.durable, e.durable, sizeof d.durable);
       h += e.durable_hash - ph.durable[actor];
     }
-    if (!delta_messages(parent.nmsg, ph, a, kept, nkept, d, h, gone)) return Cached::full_path;
+    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone)) return Cached::full_path;
     // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
     // bounds). Whether the step waits is decided before inert messages leave the network, as in
     // step_plain.
