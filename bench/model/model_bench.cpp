@@ -78,6 +78,20 @@ void BM_ExplorerLargest(benchmark::State& st) {
 BENCHMARK(BM_ExplorerLargest)->Args({1, 1})->Args({1, 0})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
     ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
 
+// The largest reduced configuration of docs/verification.md that completes: a crash and its repair
+// with inert messages collected (roleswap-check --robots 3 --initiators 0 --attempts 1 --resends 1
+// --retries 0 --proposals changing --crash 1 --repairs 1 --collect-inert; 2.7 M states), with the
+// cache of local steps (/1) and without it (/0).
+void BM_ExplorerReduced(benchmark::State& st) {
+  ClusterSpec s = base(Variant::hardened, 0, false);
+  s.bounds.crashes = 1;
+  s.team.timing.max_repairs = 1;
+  s.collect_inert = true;
+  run_explorer(st, s, true, st.range(0) != 0);
+}
+BENCHMARK(BM_ExplorerReduced)->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ComputeStatistics("max", max_of)->ReportAggregatesOnly(true);
+
 // The same configuration expanded by 1 and 2 workers (roleswap-check --workers N): compare the wall
 // rate, states_per_s (states_per_cpu_s adds up every thread's CPU time).
 void BM_ExplorerParallel(benchmark::State& st) {
