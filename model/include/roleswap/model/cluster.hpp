@@ -599,7 +599,7 @@ class Cluster {
       std::memcpy(d.durable, e.durable, sizeof d.durable);
       h += e.durable_hash - ph.durable[actor];
     }
-    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone)) return Cached::full_path;
+    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone, true)) return Cached::full_path;
     // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
     // bounds). Whether the step waits is decided before inert messages leave the network, as in
     // step_plain.
@@ -1762,7 +1762,7 @@ class Cluster {
   // of one in flight.
   bool delta_messages(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a,
                       const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h,
-                      std::uint64_t gone = 0) const {
+                      std::uint64_t gone = 0, bool resends_merged = false) const {
     const Layout& L = lay_;
     const bool fifo = spec_.bounds.fifo;
     const std::size_t mw = L.msg_words;
@@ -1822,12 +1822,15 @@ class Cluster {
         const std::size_t pos = ph.on_link[link] - (link == removed_link ? 1 : 0) + added[link]++;
         h += component_hash(key, mw, kTagMessage + pos);
       } else {
-        // Another copy of a message in flight: the full path merges them (never expected).
-        for (std::size_t j = 0; j < parent_nmsg; ++j) {
-          if (d.on_message && j == a.arg) continue;
-          if (key_same_message(key, ph.key[j])) return false;
+        // Another copy of a message in flight: the full path merges them (never expected; a cached
+        // step has left its re-sends out already, `resends_merged`).
+        if (!resends_merged) {
+          for (std::size_t j = 0; j < parent_nmsg; ++j) {
+            if (d.on_message && j == a.arg) continue;
+            if (key_same_message(key, ph.key[j])) return false;
+          }
+          if (d.on_message && !d.removed && key_same_message(key, d.changed)) return false;
         }
-        if (d.on_message && !d.removed && key_same_message(key, d.changed)) return false;
         h += component_hash(key, mw, kTagMessage);
       }
       // Insertion into the sorted new messages (FIFO: by link, arrival order kept).
