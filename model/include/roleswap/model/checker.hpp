@@ -635,9 +635,9 @@ class Checker {
   }
 
   // Before expanding w: what cached steps need of it (see Cluster::apply_cached).
-  void prepare_expansion(Scratch& s, const World& w) const {
+  void prepare_expansion(Scratch& s, const World& w, bool values_known = false) const {
     if (!use_cache_) return;
-    c_.parent_values(w, s.values);
+    if (!values_known) c_.parent_values(w, s.values);
     s.facts = facts_of(w);
     s.exclusive = exclusive_roles(c_.team(), s.facts);
   }
@@ -793,9 +793,8 @@ class Checker {
       bt.blocked = 0;
       const std::uint8_t* prec = bt.prec.data();
       World& w = s.w;
-      c_.decode(prec, w, s.decoded);
-      c_.hash_record(prec, s.hashes);
-      prepare_expansion(s, w);
+      c_.expand_record(prec, w, s.decoded, s.hashes, use_cache_ ? &s.values : nullptr);
+      prepare_expansion(s, w, true);
       std::uint16_t k = 0;
       std::size_t protocol_steps = 0, blocked_protocol = 0;
       c_.for_each_action(w, [&](const Action& a) {

@@ -246,9 +246,19 @@ class Cluster {
   template <class F>
   void for_each_action(const World& w, F&& f) const {
     const Bounds& b = spec_.bounds;
-    // Deliveries: any message (FIFO: the oldest on its link).
-    for (std::uint16_t i = 0; i < w.nmsg; ++i)
-      if (!b.fifo || first_on_link(w, i)) f(Action{ActionKind::deliver, w.net[i].msg.to, i});
+    // Deliveries: any message (FIFO: the oldest on its link, the first of its link in w.net).
+    if (b.fifo) {
+      std::uint64_t seen[kMaxRobots * kMaxRobots / 64] = {};
+      for (std::uint16_t i = 0; i < w.nmsg; ++i) {
+        const std::size_t link = std::size_t{w.net[i].msg.from} * kMaxRobots + w.net[i].msg.to;
+        const std::uint64_t bit = std::uint64_t{1} << (link & 63);
+        if (link < kMaxRobots * kMaxRobots && (seen[link >> 6] & bit)) continue;
+        if (link < kMaxRobots * kMaxRobots) seen[link >> 6] |= bit;
+        f(Action{ActionKind::deliver, w.net[i].msg.to, i});
+      }
+    } else {
+      for (std::uint16_t i = 0; i < w.nmsg; ++i) f(Action{ActionKind::deliver, w.net[i].msg.to, i});
+    }
     // A step that starts an attempt takes the new Lamport value x = (the robot's highest) + 1. If x is
     // missing and x + 1 present, the renamed gap of two below x + 1 stands for every concrete gap of
     // two or more, and the successor differs: x + 1 right above x (the gap was two) or a gap of two
@@ -362,6 +372,7 @@ class Cluster {
     std::uint64_t node[kMaxRobots], durable[kMaxRobots], msg[kMaxInFlight];
     std::uint64_t key[kMaxInFlight][kMaxMsgWords];  ///< the message records
     std::uint8_t pos[kMaxInFlight];                 ///< FIFO: a message's position on its link
+    std::uint8_t link[kMaxInFlight];                ///< a message's link (from * robots + to)
     std::uint8_t on_link[kMaxRobots * kMaxRobots];  ///< FIFO: messages per link (from * robots + to)
     std::size_t msg_at = 0;                         ///< word offset of the first message record
   };
@@ -389,8 +400,9 @@ class Cluster {
       std::uint64_t* key = h.key[j];
       key[1] = 0;
       std::memcpy(key, rec + 8 * at, 8 * L.msg_words);
+      h.link[j] = static_cast<std::uint8_t>(link_of(key));
       if (fifo) {
-        h.pos[j] = h.on_link[link_of(key)]++;
+        h.pos[j] = h.on_link[h.link[j]]++;
         tag += h.pos[j];
       }
       h.msg[j] = component_hash(key, L.msg_words, tag);
@@ -469,7 +481,12 @@ class Cluster {
       msg[i] = value_bits(m, pv.big);
       pv.load[m.from * n_ + m.to] = static_cast<std::uint8_t>(pv.load[m.from * n_ + m.to] + w.net[i].count);
     }
-    // "All but one" by prefix and suffix unions.
+    value_unions(node, w.nmsg, pv);
+  }
+  // parent_values()' "all but one" sets, by prefix and suffix unions, from each robot's values
+  // (`node`) and each message's (pv.msg).
+  void value_unions(const std::uint64_t* node, std::size_t nmsg, ParentValues& pv) const {
+    const std::uint64_t* msg = pv.msg;
     std::uint64_t acc = 0;
     for (RobotId r = 0; r < n_; ++r) {
       pv.nodes_but[r] = acc;
@@ -482,13 +499,13 @@ class Cluster {
     }
     pv.nodes = acc;
     acc = 0;
-    for (std::size_t i = 0; i < w.nmsg; ++i) {
+    for (std::size_t i = 0; i < nmsg; ++i) {
       pv.msgs_but[i] = acc;
       acc |= msg[i];
     }
     pv.msgs = acc;
     acc = 0;
-    for (std::size_t i = w.nmsg; i-- > 0;) {
+    for (std::size_t i = nmsg; i-- > 0;) {
       pv.msgs_but[i] |= acc;
       acc |= msg[i];
     }
@@ -507,6 +524,7 @@ class Cluster {
     std::uint64_t node_values = 0;  ///< ... of the new records alone
     std::uint8_t nfresh = 0;
     std::uint64_t fresh[kFresh][kMaxMsgWords];  ///< the messages sent, in the order sent
+    std::uint8_t fresh_link[kFresh];            ///< their links (from * robots + to)
     NodeState after{};         ///< the robot after the step (its facts for the properties)
     bool stale_acted = false, commit = false;
     std::uint32_t roles_taken = 0;  ///< role_taken events (roles below 32)
@@ -548,8 +566,9 @@ class Cluster {
     const RobotId actor = a.robot;
     const bool durable = parent.crashes_left > 0;
     std::uint64_t key[LocalStep::kKeyWords];
-    LocalStep& e = cache.slot(local_step_key(durable, prec, ph, a, key));
-    if (!e.used || !same_words(e.key, key, LocalStep::kKeyWords)) {
+    std::size_t key_words = 0;
+    LocalStep& e = cache.slot(local_step_key(durable, prec, ph, a, key, key_words));
+    if (!e.used || !same_words(e.key, key, key_words)) {
       ++cache.misses;
       fill_local_step(e, key, parent, a, durable);
     }
@@ -599,16 +618,17 @@ class Cluster {
       std::memcpy(d.durable, e.durable, sizeof d.durable);
       h += e.durable_hash - ph.durable[actor];
     }
-    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone, true)) return Cached::full_path;
+    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone, true, added == e.fresh ? e.fresh_link : nullptr))
+      return Cached::full_path;
     // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
     // bounds). Whether the step waits is decided before inert messages leave the network, as in
     // step_plain.
     if (sent_nmsg > kMaxInFlight) return Cached::blocked;
     std::uint8_t load[kMaxRobots * kMaxRobots];
     std::memcpy(load, pv.load, std::size_t{n_} * n_);
-    if (a.kind == ActionKind::deliver) --load[link_of(ph.key[a.arg])];
+    if (a.kind == ActionKind::deliver) --load[ph.link[a.arg]];
     for (std::size_t k = 0; k < e.nfresh; ++k)
-      if (!((merged >> k) & 1) && ++load[link_of(e.fresh[k])] > spec_.bounds.channel_capacity) return Cached::blocked;
+      if (!((merged >> k) & 1) && ++load[e.fresh_link[k]] > spec_.bounds.channel_capacity) return Cached::blocked;
     fp = h;
     len = record_length(durable, nmsg);
     step = &e;
@@ -675,7 +695,7 @@ class Cluster {
     const bool drop = a.kind == ActionKind::drop;
     const bool removed = removes_message(ph, a);
     if (drop && removed && !gaps_canonical(1 | pv.nodes | pv.msgs_but[a.arg])) return Cached::full_path;
-    if (!drop && pv.load[link_of(ph.key[a.arg])] + 1u > spec_.bounds.channel_capacity) return Cached::blocked;
+    if (!drop && pv.load[ph.link[a.arg]] + 1u > spec_.bounds.channel_capacity) return Cached::blocked;
     const std::size_t nmsg = parent.nmsg - (removed ? 1u : 0u);
     std::memcpy(d.header, prec, 8 * L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
@@ -775,24 +795,30 @@ class Cluster {
   }
 
   // The cache key of a step (kind, robot, whether durable records are kept; the robot's records and
-  // the message's without its count) and its hash.
+  // the message's without its count, packed) and its hash; `words` is how many words it uses (a
+  // function of key[0], so that comparing that many words compares whole keys; the rest are zero).
   std::uint64_t local_step_key(bool durable, const std::uint8_t* prec, const RecordHashes& ph, const Action& a,
-                               std::uint64_t* key) const {
+                               std::uint64_t* key, std::size_t& words) const {
     const Layout& L = lay_;
     const RobotId actor = a.robot;
     std::memset(key, 0, 8 * LocalStep::kKeyWords);
     key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16 |
              (a.kind == ActionKind::initiate ? std::uint64_t{a.arg} << 24 : 0);
-    std::memcpy(key + 1, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
-    if (durable)
-      std::memcpy(key + 1 + kMaxNodeWords, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
+    std::size_t at = 1;
+    std::memcpy(key + at, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
+    at += L.node_words;
+    if (durable) {
+      std::memcpy(key + at, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
                   8 * L.durable_words);
-    if (a.kind == ActionKind::deliver) {
-      std::uint64_t* mk = key + 1 + kMaxNodeWords + kMaxDurableWords;
-      std::memcpy(mk, ph.key[a.arg], 8 * L.msg_words);
-      mk[0] &= ~count_mask();
+      at += L.durable_words;
     }
-    return words_hash(key, LocalStep::kKeyWords, 0);
+    if (a.kind == ActionKind::deliver) {
+      std::memcpy(key + at, ph.key[a.arg], 8 * L.msg_words);
+      key[at] &= ~count_mask();
+      at += L.msg_words;
+    }
+    words = at;
+    return words_hash(key, at, 0);
   }
   // A cache miss: runs the robot's code on a copy of its records, as step_plain() and
   // actor_canonical_values() do, and keeps the result if the cache can hold it.
@@ -837,6 +863,7 @@ class Cluster {
       f.msg = m;
       e.fresh[k][1] = 0;
       pack_message(f, e.fresh[k], bad);
+      e.fresh_link[k] = static_cast<std::uint8_t>(link_of(e.fresh[k]));
     }
     if (big || bad) return;  // the full path renames, or reports the field that does not fit
     e.after = node[r];
@@ -1068,15 +1095,21 @@ class Cluster {
     friend class Cluster;
     static constexpr unsigned kLog2 = 12;
     static constexpr std::size_t kSlots = std::size_t{1} << kLog2;
+    // Besides the decoded record, what parent_values() reads of it.
     struct NodeSlot {
       std::uint64_t words[kMaxNodeWords];
       RobotId robot = kNoRobot;
       std::uint8_t rank = 0;
+      bool big = false;
+      std::uint64_t values = 0;
       NodeState s{};
     };
     struct MsgSlot {
       std::uint64_t words[kMaxMsgWords];
       bool used = false;
+      bool big = false;
+      std::uint8_t link = 0;
+      std::uint64_t values = 0;
       InFlight f{};
     };
     std::vector<NodeSlot> nodes_;
@@ -1090,12 +1123,7 @@ class Cluster {
       std::uint64_t words[kMaxNodeWords];
       std::memcpy(words, in + 8 * br.word, 8 * L.node_words);
       auto& slot = dc.nodes_[slot_of(words, L.node_words, r, DecodeCache::kLog2)];
-      if (slot.robot != r || !same_words(slot.words, words, L.node_words)) {
-        BitReader nr{in + 8 * br.word};
-        decode_node(nr, r, slot.s, slot.rank);
-        std::memcpy(slot.words, words, 8 * L.node_words);
-        slot.robot = r;
-      }
+      if (slot.robot != r || !same_words(slot.words, words, L.node_words)) fill_node_slot(slot, words, r);
       w.node[r] = slot.s;
       w.timer_rank[r] = slot.rank;
       br.word += L.node_words;
@@ -1105,15 +1133,97 @@ class Cluster {
       std::uint64_t words[kMaxMsgWords];
       std::memcpy(words, in + 8 * br.word, 8 * L.msg_words);
       auto& slot = dc.msgs_[slot_of(words, L.msg_words, 0, DecodeCache::kLog2)];
-      if (!slot.used || !same_words(slot.words, words, L.msg_words)) {
-        BitReader mr{in + 8 * br.word};
-        decode_message(mr, slot.f);
-        std::memcpy(slot.words, words, 8 * L.msg_words);
-        slot.used = true;
-      }
+      if (!slot.used || !same_words(slot.words, words, L.msg_words)) fill_msg_slot(slot, words);
       w.net[k] = slot.f;
       br.word += L.msg_words;
     }
+  }
+
+  /// decode(in, w, dc), hash_record(in, h) and, with `pv`, parent_values(w, *pv) in one pass: how the
+  /// explorer opens a state to expand it. Each component's hash is computed once and also picks its
+  /// slot in the decode cache, whose slots keep what parent_values() needs of a record.
+  void expand_record(const std::uint8_t* in, World& w, DecodeCache& dc, RecordHashes& h, ParentValues* pv) const {
+    const Layout& L = lay_;
+    constexpr unsigned kShift = 64 - DecodeCache::kLog2;
+    BitReader br{in};
+    decode_header(br, w);
+    std::size_t at = L.header_words;
+    h.header = component_hash(in, L.header_words, kTagHeader);
+    std::uint64_t total = h.header;
+    bool big = false;
+    std::uint64_t values[kMaxRobots];
+    for (RobotId r = 0; r < n_; ++r, at += L.node_words) {
+      std::uint64_t words[kMaxNodeWords];
+      std::memcpy(words, in + 8 * at, 8 * L.node_words);
+      const std::uint64_t ch = component_hash(words, L.node_words, kTagNode + r);
+      h.node[r] = ch;
+      total += ch;
+      auto& slot = dc.nodes_[ch >> kShift];
+      if (slot.robot != r || !same_words(slot.words, words, L.node_words)) fill_node_slot(slot, words, r);
+      w.node[r] = slot.s;
+      w.timer_rank[r] = slot.rank;
+      values[r] = slot.values;
+      big = big || slot.big;
+    }
+    br.word = at;
+    decode_durables(br, w);
+    if (w.crashes_left > 0) {
+      for (RobotId r = 0; r < n_; ++r, at += L.durable_words) {
+        h.durable[r] = component_hash(in + 8 * at, L.durable_words, kTagDurable + r);
+        total += h.durable[r];
+      }
+    }
+    if (pv)
+      for (RobotId r = 0; r < n_; ++r) values[r] |= value_bits(w.durable[r], big);
+    h.msg_at = at;
+    const bool fifo = spec_.bounds.fifo;
+    if (fifo) std::memset(h.on_link, 0, std::size_t{n_} * n_);
+    if (pv) std::memset(pv->load, 0, std::size_t{n_} * n_);
+    for (std::size_t j = 0; j < w.nmsg; ++j, at += L.msg_words) {
+      std::uint64_t* key = h.key[j];
+      key[1] = 0;
+      std::memcpy(key, in + 8 * at, 8 * L.msg_words);
+      // The slot goes by the hash at link position 0 (every message's hash without FIFO).
+      const std::uint64_t ch = component_hash(key, L.msg_words, kTagMessage);
+      auto& slot = dc.msgs_[ch >> kShift];
+      if (!slot.used || !same_words(slot.words, key, L.msg_words)) fill_msg_slot(slot, key);
+      w.net[j] = slot.f;
+      h.link[j] = slot.link;
+      h.msg[j] = ch;
+      if (fifo) {
+        h.pos[j] = h.on_link[slot.link]++;
+        if (h.pos[j] != 0) h.msg[j] = component_hash(key, L.msg_words, kTagMessage + h.pos[j]);
+      }
+      total += h.msg[j];
+      if (pv) {
+        pv->msg[j] = slot.values;
+        big = big || slot.big;
+        pv->load[slot.link] = static_cast<std::uint8_t>(pv->load[slot.link] + slot.f.count);
+      }
+    }
+    h.total = total;
+    if (pv) {
+      pv->big = big;
+      value_unions(values, w.nmsg, *pv);
+    }
+  }
+
+  void fill_node_slot(typename DecodeCache::NodeSlot& slot, const std::uint64_t* words, RobotId r) const {
+    BitReader nr{reinterpret_cast<const std::uint8_t*>(words)};
+    decode_node(nr, r, slot.s, slot.rank);
+    std::memcpy(slot.words, words, 8 * lay_.node_words);
+    slot.robot = r;
+    slot.big = false;
+    slot.values = value_bits(slot.s, slot.big);
+  }
+  void fill_msg_slot(typename DecodeCache::MsgSlot& slot, const std::uint64_t* words) const {
+    BitReader mr{reinterpret_cast<const std::uint8_t*>(words)};
+    decode_message(mr, slot.f);
+    std::memcpy(slot.words, words, 8 * lay_.msg_words);
+    slot.used = true;
+    slot.big = false;
+    slot.values = value_bits(slot.f.msg, slot.big);
+    slot.link = static_cast<std::uint8_t>(slot.f.msg.from * n_ + slot.f.msg.to);
   }
 
   /// Encoded size of one message record, and the record itself (used as a fairness label).
@@ -1440,11 +1550,6 @@ class Cluster {
     return s.deadline < 0 ? 0 : s.deadline;  // bounded: the robot's clock has reached its deadline
   }
 
-  bool first_on_link(const World& w, std::size_t i) const {
-    for (std::size_t j = 0; j < i; ++j)
-      if (w.net[j].msg.from == w.net[i].msg.from && w.net[j].msg.to == w.net[i].msg.to) return false;
-    return true;
-  }
   static bool touches(const World& w, RobotId r) {
     for (std::size_t i = 0; i < w.nmsg; ++i)
       if (w.net[i].msg.from == r || w.net[i].msg.to == r) return true;
@@ -1758,11 +1863,12 @@ class Cluster {
   }
 
   // The network half of prepare_delta: the acted-on message and the new ones (`fresh`, packed, in the
-  // order they were sent), into `d` and the fingerprint `h`. False when a new message is another copy
-  // of one in flight.
+  // order they were sent; `fresh_links` their links if known), into `d` and the fingerprint `h`. False
+  // when a new message is another copy of one in flight.
   bool delta_messages(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a,
                       const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h,
-                      std::uint64_t gone = 0, bool resends_merged = false) const {
+                      std::uint64_t gone = 0, bool resends_merged = false,
+                      const std::uint8_t* fresh_links = nullptr) const {
     const Layout& L = lay_;
     const bool fifo = spec_.bounds.fifo;
     const std::size_t mw = L.msg_words;
@@ -1788,8 +1894,8 @@ class Cluster {
         d.removed = true;
         --base;
         if (fifo) {
-          removed_link = link_of(d.changed);
-          for (std::size_t j = a.arg + 1; j < parent_nmsg && link_of(ph.key[j]) == removed_link; ++j)
+          removed_link = ph.link[a.arg];
+          for (std::size_t j = a.arg + 1; j < parent_nmsg && ph.link[j] == removed_link; ++j)
             h += component_hash(ph.key[j], mw, kTagMessage + ph.pos[j] - 1) - ph.msg[j];
         }
       }
@@ -1813,12 +1919,12 @@ class Cluster {
     d.nmsg = static_cast<std::uint8_t>(base + nfresh);
     std::uint8_t added[kMaxRobots * kMaxRobots];  // FIFO: new messages per link so far
     if (fifo)
-      for (std::size_t k = 0; k < nfresh; ++k) added[link_of(fresh[k])] = 0;
+      for (std::size_t k = 0; k < nfresh; ++k) added[fresh_links ? fresh_links[k] : link_of(fresh[k])] = 0;
     for (std::size_t k = 0; k < nfresh; ++k) {
       const std::uint64_t* key = fresh[k];
       if (fifo) {
         // Appended to its link, after every message already on it.
-        const std::size_t link = link_of(key);
+        const std::size_t link = fresh_links ? fresh_links[k] : link_of(key);
         const std::size_t pos = ph.on_link[link] - (link == removed_link ? 1 : 0) + added[link]++;
         h += component_hash(key, mw, kTagMessage + pos);
       } else {
