@@ -399,7 +399,7 @@ class Cluster {
       std::uint64_t tag = kTagMessage;
       std::uint64_t* key = h.key[j];
       key[1] = 0;
-      std::memcpy(key, rec + 8 * at, 8 * L.msg_words);
+      copy_words<kMaxMsgWords>(key, rec + 8 * at, L.msg_words);
       h.link[j] = static_cast<std::uint8_t>(link_of(key));
       if (fifo) {
         h.pos[j] = h.on_link[h.link[j]]++;
@@ -605,7 +605,7 @@ class Cluster {
     // The delta, as prepare_delta builds it: the header (the message count, and an initiation's
     // budget), the robot's records, the network.
     const std::size_t nmsg = sent_nmsg - static_cast<std::size_t>(__builtin_popcountll(gone)) - (e.nfresh - nmerged - nkept);
-    std::memcpy(d.header, prec, 8 * L.header_words);
+    copy_words<kMaxHeaderWords>(d.header, prec, L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
     if (a.kind == ActionKind::initiate)
       set_header_field(d.header, actor * L.attempts, L.attempts, parent.attempts_left[actor] - 1u);
@@ -697,7 +697,7 @@ class Cluster {
     if (drop && removed && !gaps_canonical(1 | pv.nodes | pv.msgs_but[a.arg])) return Cached::full_path;
     if (!drop && pv.load[ph.link[a.arg]] + 1u > spec_.bounds.channel_capacity) return Cached::blocked;
     const std::size_t nmsg = parent.nmsg - (removed ? 1u : 0u);
-    std::memcpy(d.header, prec, 8 * L.header_words);
+    copy_words<kMaxHeaderWords>(d.header, prec, L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
     if (drop) set_header_field(d.header, n_ * L.attempts, L.drops, parent.drops_left - 1u);
     else set_header_field(d.header, n_ * L.attempts + L.drops, L.dups, parent.dups_left - 1u);
@@ -805,7 +805,7 @@ class Cluster {
     key[0] = static_cast<std::uint64_t>(a.kind) | std::uint64_t{actor} << 8 | std::uint64_t{durable} << 16 |
              (a.kind == ActionKind::initiate ? std::uint64_t{a.arg} << 24 : 0);
     std::size_t at = 1;
-    std::memcpy(key + at, prec + 8 * (L.header_words + actor * L.node_words), 8 * L.node_words);
+    copy_words<kMaxNodeWords>(key + at, prec + 8 * (L.header_words + actor * L.node_words), L.node_words);
     at += L.node_words;
     if (durable) {
       std::memcpy(key + at, prec + 8 * (L.header_words + n_ * L.node_words + actor * L.durable_words),
@@ -813,7 +813,7 @@ class Cluster {
       at += L.durable_words;
     }
     if (a.kind == ActionKind::deliver) {
-      std::memcpy(key + at, ph.key[a.arg], 8 * L.msg_words);
+      copy_words<kMaxMsgWords>(key + at, ph.key[a.arg], L.msg_words);
       key[at] &= ~count_mask();
       at += L.msg_words;
     }
@@ -1121,7 +1121,7 @@ class Cluster {
     decode_header(br, w);
     for (RobotId r = 0; r < n_; ++r) {
       std::uint64_t words[kMaxNodeWords];
-      std::memcpy(words, in + 8 * br.word, 8 * L.node_words);
+      copy_words<kMaxNodeWords>(words, in + 8 * br.word, L.node_words);
       auto& slot = dc.nodes_[slot_of(words, L.node_words, r, DecodeCache::kLog2)];
       if (slot.robot != r || !same_words(slot.words, words, L.node_words)) fill_node_slot(slot, words, r);
       w.node[r] = slot.s;
@@ -1131,7 +1131,7 @@ class Cluster {
     decode_durables(br, w);
     for (std::size_t k = 0; k < w.nmsg; ++k) {
       std::uint64_t words[kMaxMsgWords];
-      std::memcpy(words, in + 8 * br.word, 8 * L.msg_words);
+      copy_words<kMaxMsgWords>(words, in + 8 * br.word, L.msg_words);
       auto& slot = dc.msgs_[slot_of(words, L.msg_words, 0, DecodeCache::kLog2)];
       if (!slot.used || !same_words(slot.words, words, L.msg_words)) fill_msg_slot(slot, words);
       w.net[k] = slot.f;
@@ -1154,7 +1154,7 @@ class Cluster {
     std::uint64_t values[kMaxRobots];
     for (RobotId r = 0; r < n_; ++r, at += L.node_words) {
       std::uint64_t words[kMaxNodeWords];
-      std::memcpy(words, in + 8 * at, 8 * L.node_words);
+      copy_words<kMaxNodeWords>(words, in + 8 * at, L.node_words);
       const std::uint64_t ch = component_hash(words, L.node_words, kTagNode + r);
       h.node[r] = ch;
       total += ch;
@@ -1182,7 +1182,7 @@ class Cluster {
     for (std::size_t j = 0; j < w.nmsg; ++j, at += L.msg_words) {
       std::uint64_t* key = h.key[j];
       key[1] = 0;
-      std::memcpy(key, in + 8 * at, 8 * L.msg_words);
+      copy_words<kMaxMsgWords>(key, in + 8 * at, L.msg_words);
       // The slot goes by the hash at link position 0 (every message's hash without FIFO).
       const std::uint64_t ch = component_hash(key, L.msg_words, kTagMessage);
       auto& slot = dc.msgs_[ch >> kShift];
@@ -1519,23 +1519,63 @@ class Cluster {
     nmsg = static_cast<std::uint8_t>(br.get(L.nmsg));
   }
 
-  // Component hashes (see fingerprint()): SplitMix64's finaliser, a bijection with full avalanche,
-  // chained over the words with the component's kind and slot mixed in before and after.
+  // memcpy of n <= Max words for the small n of records: constant-size copies, which the compiler
+  // inlines (a call to memcpy costs more than copying one or two words).
+  template <std::size_t Max>
+  [[gnu::always_inline]] static void copy_words(void* dst, const void* src, std::size_t n) {
+    static_assert(Max >= 2);
+    if (n == 1) return void(std::memcpy(dst, src, 8));
+    if constexpr (Max == 2) {
+      std::memcpy(dst, src, 16);
+    } else {
+      if (n == 2) return void(std::memcpy(dst, src, 16));
+      if (n == 3) return void(std::memcpy(dst, src, 24));
+      std::memcpy(dst, src, 8 * n);
+    }
+  }
+
+  // Component hashes (see fingerprint()): wyhash's construction for short inputs (its constants and
+  // its multiply-and-fold mixer), keyed by the component's kind and slot: two words per multiply, where
+  // SplitMix64's finaliser chained per word took three times the instructions.
   static constexpr std::uint64_t kTagHeader = 1, kTagNode = 0x10, kTagDurable = 0x20, kTagMessage = 0x100;
   [[gnu::always_inline]] static std::uint64_t mix64(std::uint64_t z) {
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
+  // The 128-bit product of a and b, its halves xor-ed.
+  [[gnu::always_inline]] static std::uint64_t mum(std::uint64_t a, std::uint64_t b) {
+#ifdef __SIZEOF_INT128__
+    __extension__ using U128 = unsigned __int128;  // (__extension__: a GCC/Clang type, not ISO C++)
+    const U128 p = static_cast<U128>(a) * b;
+    return static_cast<std::uint64_t>(p) ^ static_cast<std::uint64_t>(p >> 64);
+#else
+    const std::uint64_t al = a & 0xFFFFFFFFu, ah = a >> 32, bl = b & 0xFFFFFFFFu, bh = b >> 32;
+    const std::uint64_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
+    const std::uint64_t mid = (ll >> 32) + (lh & 0xFFFFFFFFu) + (hl & 0xFFFFFFFFu);
+    const std::uint64_t lo = (mid << 32) | (ll & 0xFFFFFFFFu);
+    const std::uint64_t hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
+    return lo ^ hi;
+#endif
+  }
   [[gnu::always_inline]] static std::uint64_t component_hash(const void* words, std::size_t n, std::uint64_t tag) {
+    constexpr std::uint64_t kP0 = 0xa0761d6478bd642full, kP1 = 0xe7037ed1a0b428dbull, kP2 = 0x8ebc6af09c88c6e3ull,
+                            kP3 = 0x589965cc75374cc3ull;
     const auto* b = static_cast<const std::uint8_t*>(words);
-    std::uint64_t h = tag * 0x9E3779B97F4A7C15ull;
-    for (std::size_t i = 0; i < n; ++i) {
-      std::uint64_t v;
-      std::memcpy(&v, b + 8 * i, 8);
-      h = mix64(h + v);
+    std::uint64_t seed = tag * 0x9E3779B97F4A7C15ull ^ kP0;
+    std::size_t i = 0;
+    for (; i + 1 < n; i += 2) {
+      std::uint64_t v0, v1;
+      std::memcpy(&v0, b + 8 * i, 8);
+      std::memcpy(&v1, b + 8 * i + 8, 8);
+      seed = mum(v0 ^ kP1, v1 ^ seed);
     }
-    return mix64(h + tag * 0xD6E8FEB86659FD93ull + 0x2545F4914F6CDD1Dull);
+    if (i < n) {
+      std::uint64_t v0;
+      std::memcpy(&v0, b + 8 * i, 8);
+      seed = mum(v0 ^ kP1, kP2 ^ seed);
+    }
+    return mum(kP1 ^ (8 * n), seed ^ kP3);
   }
 
   static std::uint64_t seed_for(RobotId r, unsigned incarnation) {
@@ -1962,15 +2002,16 @@ class Cluster {
     const Layout& L = lay_;
     const std::size_t mw = L.msg_words;
     std::size_t at = 0;
-    auto put = [&](const void* src, std::size_t words) {
-      std::memcpy(out + 8 * at, src, 8 * words);
+    static_assert(kMaxHeaderWords == kMaxMsgWords);
+    auto put = [&](const void* src, std::size_t words) {  // a header or a message record
+      copy_words<kMaxMsgWords>(out + 8 * at, src, words);
       at += words;
     };
     put(d.header, L.header_words);
     const std::size_t nodes = n_ * L.node_words + (d.durable_too ? n_ * L.durable_words : 0);
     std::memcpy(out + 8 * at, prec + 8 * at, 8 * nodes);
     if (d.actor != kNoRobot) {
-      std::memcpy(out + 8 * (at + d.actor * L.node_words), d.node, 8 * L.node_words);
+      copy_words<kMaxNodeWords>(out + 8 * (at + d.actor * L.node_words), d.node, L.node_words);
       if (d.durable_too)
         std::memcpy(out + 8 * (at + n_ * L.node_words + d.actor * L.durable_words), d.durable, 8 * L.durable_words);
     }
@@ -1985,7 +2026,7 @@ class Cluster {
         if (d.removed) continue;
         std::memcpy(old, d.changed, sizeof old);
       } else {
-        std::memcpy(old, pm + 8 * mw * j, 8 * mw);
+        copy_words<kMaxMsgWords>(old, pm + 8 * mw * j, mw);
       }
       while (f < d.nfresh && record_less(d.fresh[f], old)) put(d.fresh[f++], mw);
       put(old, mw);
