@@ -579,7 +579,7 @@ class Cluster {
     // A re-send of a message in flight merges with it (absorb()): it adds nothing (`merged`).
     std::uint8_t merged = 0;
     if (!merged_resends(parent.nmsg, ph, a, e, merged)) return Cached::full_path;
-    const auto nmerged = static_cast<std::size_t>(__builtin_popcount(merged));
+    const std::size_t nmerged = merged == 0 ? 0 : bit_count(merged);
     // The new messages that enter the network (`kept`): not merged, and with collect_inert not
     // ignored by their receivers; `gone`: the parent's messages the step made inert.
     std::uint64_t gone = 0;
@@ -604,7 +604,7 @@ class Cluster {
     const std::size_t sent_nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh - nmerged;
     // The delta, as prepare_delta builds it: the header (the message count, and an initiation's
     // budget), the robot's records, the network.
-    const std::size_t nmsg = sent_nmsg - static_cast<std::size_t>(__builtin_popcountll(gone)) - (e.nfresh - nmerged - nkept);
+    const std::size_t nmsg = sent_nmsg - (gone == 0 ? 0 : bit_count(gone)) - (e.nfresh - nmerged - nkept);
     copy_words<kMaxHeaderWords>(d.header, prec, L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
     if (a.kind == ActionKind::initiate)
@@ -1104,6 +1104,12 @@ class Cluster {
       std::uint64_t values = 0;
       NodeState s{};
     };
+    struct HeaderSlot {  // the budgets and the message count
+      std::uint64_t words[kMaxHeaderWords];
+      bool used = false;
+      std::uint8_t drops = 0, dups = 0, crashes = 0, partitions = 0, nmsg = 0;
+      std::array<std::uint8_t, kMaxRobots> attempts{};
+    };
     struct MsgSlot {
       std::uint64_t words[kMaxMsgWords];
       bool used = false;
@@ -1114,6 +1120,8 @@ class Cluster {
     };
     std::vector<NodeSlot> nodes_;
     std::vector<MsgSlot> msgs_;
+    std::vector<HeaderSlot> headers_ = std::vector<HeaderSlot>(kHeaderSlots);
+    static constexpr std::size_t kHeaderSlots = 256;
   };
   void decode(const std::uint8_t* in, World& w, DecodeCache& dc) const {
     const Layout& L = lay_;
@@ -1146,9 +1154,33 @@ class Cluster {
     const Layout& L = lay_;
     constexpr unsigned kShift = 64 - DecodeCache::kLog2;
     BitReader br{in};
-    decode_header(br, w);
     std::size_t at = L.header_words;
     h.header = component_hash(in, L.header_words, kTagHeader);
+    {
+      std::uint64_t words[kMaxHeaderWords];
+      copy_words<kMaxHeaderWords>(words, in, L.header_words);
+      auto& slot = dc.headers_[h.header >> (64 - 8)];
+      static_assert(DecodeCache::kHeaderSlots == 256);
+      if (!slot.used || !same_words(slot.words, words, L.header_words)) {
+        World hw;
+        decode_header(br, hw);
+        copy_words<kMaxHeaderWords>(slot.words, words, L.header_words);
+        slot.used = true;
+        slot.drops = hw.drops_left;
+        slot.dups = hw.dups_left;
+        slot.crashes = hw.crashes_left;
+        slot.partitions = hw.partitions_left;
+        slot.nmsg = hw.nmsg;
+        slot.attempts = hw.attempts_left;
+      }
+      w.robots = n_;
+      w.drops_left = slot.drops;
+      w.dups_left = slot.dups;
+      w.crashes_left = slot.crashes;
+      w.partitions_left = slot.partitions;
+      w.nmsg = slot.nmsg;
+      w.attempts_left = slot.attempts;
+    }
     std::uint64_t total = h.header;
     bool big = false;
     std::uint64_t values[kMaxRobots];
@@ -1519,6 +1551,12 @@ class Cluster {
     nmsg = static_cast<std::uint8_t>(br.get(L.nmsg));
   }
 
+  // Set bits of a mask that is usually empty (without -mpopcnt, __builtin_popcount is a call).
+  static std::size_t bit_count(std::uint64_t m) {
+    std::size_t n = 0;
+    for (; m != 0; m &= m - 1) ++n;
+    return n;
+  }
   // memcpy of n <= Max words for the small n of records: constant-size copies, which the compiler
   // inlines (a call to memcpy costs more than copying one or two words).
   template <std::size_t Max>
