@@ -370,6 +370,7 @@ class Cluster {
   struct RecordHashes {
     std::uint64_t total = 0, header = 0;
     std::uint64_t node[kMaxRobots], durable[kMaxRobots], msg[kMaxInFlight];
+    std::uint64_t msg_base[kMaxInFlight];           ///< message_hash() of each message (msg[] at position 0)
     std::uint64_t key[kMaxInFlight][kMaxMsgWords];  ///< the message records
     std::uint8_t pos[kMaxInFlight];                 ///< FIFO: a message's position on its link
     std::uint8_t link[kMaxInFlight];                ///< a message's link (from * robots + to)
@@ -396,16 +397,15 @@ class Cluster {
     const bool fifo = spec_.bounds.fifo;
     if (fifo) std::memset(h.on_link, 0, std::size_t{n_} * n_);
     for (std::size_t j = 0; j < nmsg; ++j, at += L.msg_words) {
-      std::uint64_t tag = kTagMessage;
       std::uint64_t* key = h.key[j];
       key[1] = 0;
       copy_words<kMaxMsgWords>(key, rec + 8 * at, L.msg_words);
       h.link[j] = static_cast<std::uint8_t>(link_of(key));
+      h.msg_base[j] = h.msg[j] = message_hash(key);
       if (fifo) {
         h.pos[j] = h.on_link[h.link[j]]++;
-        tag += h.pos[j];
+        h.msg[j] = at_position(h.msg_base[j], h.pos[j]);
       }
-      h.msg[j] = component_hash(key, L.msg_words, tag);
       total += h.msg[j];
     }
     h.total = total;
@@ -525,6 +525,7 @@ class Cluster {
     std::uint8_t nfresh = 0;
     std::uint64_t fresh[kFresh][kMaxMsgWords];  ///< the messages sent, in the order sent
     std::uint8_t fresh_link[kFresh];            ///< their links (from * robots + to)
+    std::uint64_t fresh_hash[kFresh];           ///< their message_hash()
     NodeState after{};         ///< the robot after the step (its facts for the properties)
     bool stale_acted = false, commit = false;
     std::uint32_t roles_taken = 0;  ///< role_taken events (roles below 32)
@@ -618,7 +619,8 @@ class Cluster {
       std::memcpy(d.durable, e.durable, sizeof d.durable);
       h += e.durable_hash - ph.durable[actor];
     }
-    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone, true, added == e.fresh ? e.fresh_link : nullptr))
+    if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone, true, added == e.fresh ? e.fresh_link : nullptr,
+                        added == e.fresh ? e.fresh_hash : nullptr))
       return Cached::full_path;
     // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
     // bounds). Whether the step waits is decided before inert messages leave the network, as in
@@ -864,6 +866,7 @@ class Cluster {
       e.fresh[k][1] = 0;
       pack_message(f, e.fresh[k], bad);
       e.fresh_link[k] = static_cast<std::uint8_t>(link_of(e.fresh[k]));
+      e.fresh_hash[k] = message_hash(e.fresh[k]);
     }
     if (big || bad) return;  // the full path renames, or reports the field that does not fit
     e.after = node[r];
@@ -1216,15 +1219,15 @@ class Cluster {
       key[1] = 0;
       copy_words<kMaxMsgWords>(key, in + 8 * at, L.msg_words);
       // The slot goes by the hash at link position 0 (every message's hash without FIFO).
-      const std::uint64_t ch = component_hash(key, L.msg_words, kTagMessage);
+      const std::uint64_t ch = message_hash(key);
       auto& slot = dc.msgs_[ch >> kShift];
       if (!slot.used || !same_words(slot.words, key, L.msg_words)) fill_msg_slot(slot, key);
       w.net[j] = slot.f;
       h.link[j] = slot.link;
-      h.msg[j] = ch;
+      h.msg_base[j] = h.msg[j] = ch;
       if (fifo) {
         h.pos[j] = h.on_link[slot.link]++;
-        if (h.pos[j] != 0) h.msg[j] = component_hash(key, L.msg_words, kTagMessage + h.pos[j]);
+        h.msg[j] = at_position(ch, h.pos[j]);
       }
       total += h.msg[j];
       if (pv) {
@@ -1616,6 +1619,13 @@ class Cluster {
     return mum(kP1 ^ (8 * n), seed ^ kP3);
   }
 
+  // A message record's component hash, and (FIFO) its hash at a position on its link: derived from
+  // the first with one multiply, so that a step that moves a link's messages up re-hashes cheaply.
+  std::uint64_t message_hash(const std::uint64_t* key) const { return component_hash(key, lay_.msg_words, kTagMessage); }
+  static std::uint64_t at_position(std::uint64_t base, std::size_t pos) {
+    return pos == 0 ? base : mum(base ^ 0xe7037ed1a0b428dbull, (pos * 0x9E3779B97F4A7C15ull) ^ 0x589965cc75374cc3ull);
+  }
+
   static std::uint64_t seed_for(RobotId r, unsigned incarnation) {
     return 0x5EED0000ull + (std::uint64_t{incarnation} << 8) + r;
   }
@@ -1941,15 +1951,15 @@ class Cluster {
   }
 
   // The network half of prepare_delta: the acted-on message and the new ones (`fresh`, packed, in the
-  // order they were sent; `fresh_links` their links if known), into `d` and the fingerprint `h`. False
+  // order they were sent; `fresh_links` and `fresh_hashes` their links and message_hash() if known),
+  // into `d` and the fingerprint `h`. False
   // when a new message is another copy of one in flight.
   bool delta_messages(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a,
                       const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h,
                       std::uint64_t gone = 0, bool resends_merged = false,
-                      const std::uint8_t* fresh_links = nullptr) const {
+                      const std::uint8_t* fresh_links = nullptr, const std::uint64_t* fresh_hashes = nullptr) const {
     const Layout& L = lay_;
     const bool fifo = spec_.bounds.fifo;
-    const std::size_t mw = L.msg_words;
     std::uint64_t bad = 0;
     d.parent_nmsg = static_cast<std::uint8_t>(parent_nmsg);
     d.on_message = a.kind == ActionKind::deliver || a.kind == ActionKind::drop || a.kind == ActionKind::duplicate;
@@ -1961,20 +1971,19 @@ class Cluster {
     if (d.on_message) {
       std::memcpy(d.changed, ph.key[a.arg], sizeof d.changed);
       const std::uint64_t c = d.changed[0] & count_mask();
-      const std::uint64_t tag = fifo ? kTagMessage + ph.pos[a.arg] : kTagMessage;
       h -= ph.msg[a.arg];
       if (a.kind == ActionKind::duplicate || c > 1) {
         const std::uint64_t c2 = a.kind == ActionKind::duplicate ? c + 1 : c - 1;
         bad |= c2 >> L.count;
         d.changed[0] = (d.changed[0] & ~count_mask()) | c2;
-        h += component_hash(d.changed, mw, tag);
+        h += fifo ? at_position(message_hash(d.changed), ph.pos[a.arg]) : message_hash(d.changed);
       } else {
         d.removed = true;
         --base;
         if (fifo) {
           removed_link = ph.link[a.arg];
           for (std::size_t j = a.arg + 1; j < parent_nmsg && ph.link[j] == removed_link; ++j)
-            h += component_hash(ph.key[j], mw, kTagMessage + ph.pos[j] - 1) - ph.msg[j];
+            h += at_position(ph.msg_base[j], ph.pos[j] - 1u) - ph.msg[j];
         }
       }
     }
@@ -1984,7 +1993,7 @@ class Cluster {
       const auto j = static_cast<std::size_t>(__builtin_ctzll(g));
       if (d.on_message && j == a.arg) {  // the acted-on message's remaining copies
         if (d.removed) continue;
-        h -= component_hash(d.changed, mw, kTagMessage);
+        h -= message_hash(d.changed);
         d.removed = true;
       } else {
         h -= ph.msg[j];
@@ -2004,7 +2013,7 @@ class Cluster {
         // Appended to its link, after every message already on it.
         const std::size_t link = fresh_links ? fresh_links[k] : link_of(key);
         const std::size_t pos = ph.on_link[link] - (link == removed_link ? 1 : 0) + added[link]++;
-        h += component_hash(key, mw, kTagMessage + pos);
+        h += at_position(fresh_hashes ? fresh_hashes[k] : message_hash(key), pos);
       } else {
         // Another copy of a message in flight: the full path merges them (never expected; a cached
         // step has left its re-sends out already, `resends_merged`).
@@ -2015,7 +2024,7 @@ class Cluster {
           }
           if (d.on_message && !d.removed && key_same_message(key, d.changed)) return false;
         }
-        h += component_hash(key, mw, kTagMessage);
+        h += fresh_hashes ? fresh_hashes[k] : message_hash(key);
       }
       // Insertion into the sorted new messages (FIFO: by link, arrival order kept).
       std::size_t j = k;
