@@ -468,10 +468,14 @@ class Cluster {
     std::uint64_t msgs = 0;                ///< ... of every in-flight message
     std::uint64_t nodes = 0;               ///< ... of every robot's records
     bool big = false;                     ///< a Lamport value of 64 or more: no cached steps from here
+    // The hash of the parent's header with the message count set to n (bit n of the mask: known).
+    mutable std::uint64_t header_hash_known = 0;
+    mutable std::uint64_t header_hash[kMaxInFlight + 1];
     std::uint8_t load[kMaxRobots * kMaxRobots];  ///< messages (copies counted) per link, from * robots + to
   };
   void parent_values(const World& w, ParentValues& pv) const {
     pv.big = false;
+    pv.header_hash_known = 0;
     std::uint64_t node[kMaxRobots];
     std::uint64_t* msg = pv.msg;
     for (RobotId r = 0; r < n_; ++r) node[r] = value_bits(w.node[r], pv.big) | value_bits(w.durable[r], pv.big);
@@ -608,9 +612,21 @@ class Cluster {
     const std::size_t nmsg = sent_nmsg - (gone == 0 ? 0 : bit_count(gone)) - (e.nfresh - nmerged - nkept);
     copy_words<kMaxHeaderWords>(d.header, prec, L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
-    if (a.kind == ActionKind::initiate)
-      set_header_field(d.header, actor * L.attempts, L.attempts, parent.attempts_left[actor] - 1u);
-    std::uint64_t h = ph.total - ph.header + component_hash(d.header, L.header_words, kTagHeader);
+    std::uint64_t header_hash;
+    static_assert(kMaxInFlight < 64);
+    if (a.kind == ActionKind::initiate || nmsg > kMaxInFlight) {
+      if (a.kind == ActionKind::initiate)
+        set_header_field(d.header, actor * L.attempts, L.attempts, parent.attempts_left[actor] - 1u);
+      header_hash = component_hash(d.header, L.header_words, kTagHeader);
+    } else {  // the parent's header but for the message count: its hash per count, kept per state
+      const std::uint64_t bit = std::uint64_t{1} << nmsg;
+      if (!(pv.header_hash_known & bit)) {
+        pv.header_hash[nmsg] = component_hash(d.header, L.header_words, kTagHeader);
+        pv.header_hash_known |= bit;
+      }
+      header_hash = pv.header_hash[nmsg];
+    }
+    std::uint64_t h = ph.total - ph.header + header_hash;
     d.actor = actor;
     d.durable_too = durable;
     std::memcpy(d.node, e.node, sizeof d.node);
@@ -626,11 +642,16 @@ class Cluster {
     // bounds). Whether the step waits is decided before inert messages leave the network, as in
     // step_plain.
     if (sent_nmsg > kMaxInFlight) return Cached::blocked;
-    std::uint8_t load[kMaxRobots * kMaxRobots];
-    std::memcpy(load, pv.load, std::size_t{n_} * n_);
-    if (a.kind == ActionKind::deliver) --load[ph.link[a.arg]];
-    for (std::size_t k = 0; k < e.nfresh; ++k)
-      if (!((merged >> k) & 1) && ++load[e.fresh_link[k]] > spec_.bounds.channel_capacity) return Cached::blocked;
+    // (Each new message's link load: the parent's, less the delivered message, plus the new ones
+    // before it on that link.)
+    const std::size_t delivered_link = a.kind == ActionKind::deliver ? ph.link[a.arg] : SIZE_MAX;
+    for (std::size_t k = 0; k < e.nfresh; ++k) {
+      if ((merged >> k) & 1) continue;
+      const std::size_t link = e.fresh_link[k];
+      std::size_t load = pv.load[link] + 1u - (link == delivered_link ? 1u : 0u);
+      for (std::size_t i = 0; i < k; ++i) load += !((merged >> i) & 1) && e.fresh_link[i] == link;
+      if (load > spec_.bounds.channel_capacity) return Cached::blocked;
+    }
     fp = h;
     len = record_length(durable, nmsg);
     step = &e;
@@ -820,7 +841,14 @@ class Cluster {
       at += L.msg_words;
     }
     words = at;
-    return words_hash(key, at, 0);
+    return step_slot_hash(key[0], ph, a, durable);
+  }
+  // The cache slot of a step, from the component hashes of its records (a hit still compares the
+  // whole key; a delivered message's hash includes its count, so that a step may sit in one slot per
+  // count, which is harmless).
+  static std::uint64_t step_slot_hash(std::uint64_t key0, const RecordHashes& ph, const Action& a, bool durable) {
+    const std::uint64_t msg = a.kind == ActionKind::deliver ? ph.msg_base[a.arg] : 0;
+    return mum(ph.node[a.robot] ^ key0 * 0x9E3779B97F4A7C15ull, msg ^ (durable ? ph.durable[a.robot] : 0) ^ 0x589965cc75374cc3ull);
   }
   // A cache miss: runs the robot's code on a copy of its records, as step_plain() and
   // actor_canonical_values() do, and keeps the result if the cache can hold it.
@@ -1239,6 +1267,7 @@ class Cluster {
     h.total = total;
     if (pv) {
       pv->big = big;
+      pv->header_hash_known = 0;
       value_unions(values, w.nmsg, *pv);
     }
   }
