@@ -645,7 +645,7 @@ class Checker {
   // One successor of w (record prec, hashes h): from the cache of local steps where it can serve the
   // step, else the full path (apply_fingerprinted). Fills the fingerprint, the record (`built`) or the
   // delta, and the summary.
-  StepStatus successor(Scratch& s, const World& w, const std::uint8_t* prec, const typename Cluster<NodeT>::RecordHashes& h,
+  [[gnu::always_inline]] StepStatus successor(Scratch& s, const World& w, const std::uint8_t* prec, const typename Cluster<NodeT>::RecordHashes& h,
                        typename Cluster<NodeT>::Delta& d, std::uint8_t* out, std::size_t& len, bool& built,
                        std::uint64_t& fp, Successor& sc, bool graph) const {
     const Action& a = sc.action;

@@ -909,7 +909,7 @@ class Cluster {
   }
   // Writes a field of `width` bits at bit `at` of a header record (pack_header's field order: each
   // robot's attempts, drops, dups, crashes, partitions, the message count).
-  static void set_header_field(std::uint64_t* header, unsigned at, unsigned width, std::uint64_t value) {
+  [[gnu::always_inline]] static void set_header_field(std::uint64_t* header, unsigned at, unsigned width, std::uint64_t value) {
     if (width == 0) return;
     const unsigned off = at & 63;
     const std::uint64_t field = (std::uint64_t{1} << width) - 1, v = value & field;
@@ -1127,7 +1127,8 @@ class Cluster {
     static constexpr unsigned kLog2 = 12;
     static constexpr std::size_t kSlots = std::size_t{1} << kLog2;
     // Besides the decoded record, what parent_values() reads of it.
-    struct NodeSlot {
+    // (Slots start on cache lines: one load touches as few as it can.)
+    struct alignas(64) NodeSlot {
       std::uint64_t words[kMaxNodeWords];
       RobotId robot = kNoRobot;
       std::uint8_t rank = 0;
@@ -1141,7 +1142,7 @@ class Cluster {
       std::uint8_t drops = 0, dups = 0, crashes = 0, partitions = 0, nmsg = 0;
       std::array<std::uint8_t, kMaxRobots> attempts{};
     };
-    struct MsgSlot {
+    struct alignas(64) MsgSlot {
       std::uint64_t words[kMaxMsgWords];
       bool used = false;
       bool big = false;
