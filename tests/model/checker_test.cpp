@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <deque>
+#include <memory>
 #include <string>
 #include <unordered_set>
 #include <vector>
@@ -236,6 +237,81 @@ TEST(ModelModes, FastPathMatchesReferenceOnEveryTransition) {
     EXPECT_EQ(verdict_of(a, Property::determinism) == Verdict::violated, false) << to_string(k.v);
     EXPECT_EQ(a.states, b.states) << to_string(k.v);
     EXPECT_EQ(a.transitions, b.transitions) << to_string(k.v);
+  }
+}
+
+// The explorer opens every state it expands in one pass (Cluster::expand_record: decode, component
+// hashes and what cached steps need of the parent, through caches of decoded records). It must give
+// what decode(), hash_record() and parent_values() give separately, on every reachable state, with
+// the caches warm (they persist across states, as in the search).
+TEST(ModelModes, OnePassOpeningMatchesDecodeHashAndValues) {
+  struct Case {
+    std::uint8_t robots;
+    std::uint8_t drops, dups, crashes;
+    bool fifo;
+  };
+  for (const Case& k : {Case{3, 1, 0, 0, false}, Case{3, 0, 0, 0, true}, Case{2, 1, 1, 1, false}, Case{2, 0, 1, 1, true}}) {
+    ClusterSpec s = small(Variant::hardened, k.robots);
+    s.bounds.drops = k.drops;
+    s.bounds.dups = k.dups;
+    s.bounds.crashes = k.crashes;
+    s.bounds.fifo = k.fifo;
+    s.team.timing.max_repairs = 1;
+    const std::string what = "robots " + std::to_string(k.robots) + " drops " + std::to_string(k.drops) + " dups " +
+                             std::to_string(k.dups) + " crashes " + std::to_string(k.crashes) + (k.fifo ? " fifo" : "");
+    using C = Cluster<Node>;
+    const C c(s);
+    std::vector<std::uint8_t> buf(c.max_encoded_size() + 16);
+    auto encoding = [&](const World& w) {
+      return std::string(reinterpret_cast<const char*>(buf.data()), c.encode(w, buf.data()));
+    };
+    std::unordered_set<std::string> seen{encoding(c.initial())};
+    std::deque<std::string> todo{*seen.begin()};
+    auto cache = std::make_unique<C::DecodeCache>();
+    auto h1 = std::make_unique<C::RecordHashes>(), h2 = std::make_unique<C::RecordHashes>();
+    auto v1 = std::make_unique<C::ParentValues>(), v2 = std::make_unique<C::ParentValues>();
+    World w1, w2;
+    std::size_t states = 0, messages = 0, failures = 0;
+    while (!todo.empty() && failures < 3 && states < 30000) {  // (the first 30,000 of each, breadth-first)
+      const std::string rec = todo.front();
+      todo.pop_front();
+      const auto* in = reinterpret_cast<const std::uint8_t*>(rec.data());
+      c.decode(in, w1);
+      c.hash_record(in, *h1);
+      c.parent_values(w1, *v1);
+      c.expand_record(in, w2, *cache, *h2, v2.get());
+      ++states;
+      messages += w1.nmsg;
+      bool same = encoding(w1) == encoding(w2) && w1.timer_rank == w2.timer_rank && w1.durable == w2.durable &&
+                  w1.attempts_left == w2.attempts_left && h1->total == h2->total && h1->header == h2->header &&
+                  v1->big == v2->big && v1->nodes == v2->nodes && v1->msgs == v2->msgs;
+      for (RobotId r = 0; r < k.robots; ++r) {
+        same = same && w1.node[r] == w2.node[r] && h1->node[r] == h2->node[r] && v1->nodes_but[r] == v2->nodes_but[r];
+        if (w1.crashes_left > 0) same = same && h1->durable[r] == h2->durable[r];
+        for (RobotId t = 0; t < k.robots; ++t) same = same && v1->load[r * k.robots + t] == v2->load[r * k.robots + t];
+      }
+      for (std::size_t j = 0; j < w1.nmsg; ++j) {
+        same = same && w1.net[j].msg == w2.net[j].msg && w1.net[j].count == w2.net[j].count && h1->msg[j] == h2->msg[j] &&
+               h1->msg_base[j] == h2->msg_base[j] && h1->link[j] == h2->link[j] && h1->key[j][0] == h2->key[j][0] &&
+               h1->key[j][1] == h2->key[j][1] && v1->msg[j] == v2->msg[j] && v1->msgs_but[j] == v2->msgs_but[j];
+        if (k.fifo) same = same && h1->pos[j] == h2->pos[j];
+      }
+      same = same && h1->total == c.fingerprint(in);
+      if (!same) {
+        ADD_FAILURE() << what << ": the one-pass opening differs on state " << states;
+        ++failures;
+      }
+      c.for_each_action(w1, [&](const Action& a) {
+        World n;
+        n.assign(w1);
+        StepEffects eff;
+        if (c.apply(n, a, eff) != StepStatus::ok) return;
+        std::string e = encoding(n);
+        if (seen.insert(e).second) todo.push_back(std::move(e));
+      });
+    }
+    EXPECT_GT(states, 1000u) << what;
+    EXPECT_GT(messages, states) << what;
   }
 }
 
