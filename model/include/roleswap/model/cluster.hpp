@@ -607,6 +607,20 @@ class Cluster {
     }
     if (!gaps_canonical(values)) return Cached::full_path;
     const std::size_t sent_nmsg = parent.nmsg - (removed ? 1u : 0u) + e.nfresh - nmerged;
+    // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
+    // bounds, so the full path would wait too: decided before the delta is built). Whether the step
+    // waits is decided before inert messages leave the network, as in step_plain.
+    if (sent_nmsg > kMaxInFlight) return Cached::blocked;
+    // (Each new message's link load: the parent's, less the delivered message, plus the new ones
+    // before it on that link.)
+    const std::size_t delivered_link = a.kind == ActionKind::deliver ? ph.link[a.arg] : SIZE_MAX;
+    for (std::size_t k = 0; k < e.nfresh; ++k) {
+      if ((merged >> k) & 1) continue;
+      const std::size_t link = e.fresh_link[k];
+      std::size_t load = pv.load[link] + 1u - (link == delivered_link ? 1u : 0u);
+      for (std::size_t i = 0; i < k; ++i) load += !((merged >> i) & 1) && e.fresh_link[i] == link;
+      if (load > spec_.bounds.channel_capacity) return Cached::blocked;
+    }
     // The delta, as prepare_delta builds it: the header (the message count, and an initiation's
     // budget), the robot's records, the network.
     const std::size_t nmsg = sent_nmsg - (gone == 0 ? 0 : bit_count(gone)) - (e.nfresh - nmerged - nkept);
@@ -638,20 +652,6 @@ class Cluster {
     if (!delta_messages(parent.nmsg, ph, a, added, nkept, d, h, gone, true, added == e.fresh ? e.fresh_link : nullptr,
                         added == e.fresh ? e.fresh_hash : nullptr))
       return Cached::full_path;
-    // Every new message that did not merge adds a record and adds to its link's load (absorb()'s
-    // bounds). Whether the step waits is decided before inert messages leave the network, as in
-    // step_plain.
-    if (sent_nmsg > kMaxInFlight) return Cached::blocked;
-    // (Each new message's link load: the parent's, less the delivered message, plus the new ones
-    // before it on that link.)
-    const std::size_t delivered_link = a.kind == ActionKind::deliver ? ph.link[a.arg] : SIZE_MAX;
-    for (std::size_t k = 0; k < e.nfresh; ++k) {
-      if ((merged >> k) & 1) continue;
-      const std::size_t link = e.fresh_link[k];
-      std::size_t load = pv.load[link] + 1u - (link == delivered_link ? 1u : 0u);
-      for (std::size_t i = 0; i < k; ++i) load += !((merged >> i) & 1) && e.fresh_link[i] == link;
-      if (load > spec_.bounds.channel_capacity) return Cached::blocked;
-    }
     fp = h;
     len = record_length(durable, nmsg);
     step = &e;
