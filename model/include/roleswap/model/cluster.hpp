@@ -1136,11 +1136,11 @@ class Cluster {
       std::uint64_t values = 0;
       NodeState s{};
     };
-    struct HeaderSlot {  // the budgets and the message count
+    struct HeaderSlot {  // the budgets and the message count, named as in World
       std::uint64_t words[kMaxHeaderWords];
       bool used = false;
-      std::uint8_t drops = 0, dups = 0, crashes = 0, partitions = 0, nmsg = 0;
-      std::array<std::uint8_t, kMaxRobots> attempts{};
+      std::uint8_t drops_left = 0, dups_left = 0, crashes_left = 0, partitions_left = 0, nmsg = 0;
+      std::array<std::uint8_t, kMaxRobots> attempts_left{};
     };
     struct alignas(64) MsgSlot {
       std::uint64_t words[kMaxMsgWords];
@@ -1198,20 +1198,10 @@ class Cluster {
         decode_header(br, hw);
         copy_words<kMaxHeaderWords>(slot.words, words, L.header_words);
         slot.used = true;
-        slot.drops = hw.drops_left;
-        slot.dups = hw.dups_left;
-        slot.crashes = hw.crashes_left;
-        slot.partitions = hw.partitions_left;
-        slot.nmsg = hw.nmsg;
-        slot.attempts = hw.attempts_left;
+        copy_header_fields(slot, hw);
       }
       w.robots = n_;
-      w.drops_left = slot.drops;
-      w.dups_left = slot.dups;
-      w.crashes_left = slot.crashes;
-      w.partitions_left = slot.partitions;
-      w.nmsg = slot.nmsg;
-      w.attempts_left = slot.attempts;
+      copy_header_fields(w, slot);
     }
     std::uint64_t total = h.header;
     bool big = false;
@@ -1273,6 +1263,15 @@ class Cluster {
     }
   }
 
+  template <class To, class From>
+  static void copy_header_fields(To& to, const From& from) {
+    to.drops_left = from.drops_left;
+    to.dups_left = from.dups_left;
+    to.crashes_left = from.crashes_left;
+    to.partitions_left = from.partitions_left;
+    to.nmsg = from.nmsg;
+    to.attempts_left = from.attempts_left;
+  }
   void fill_node_slot(typename DecodeCache::NodeSlot& slot, const std::uint64_t* words, RobotId r) const {
     BitReader nr{reinterpret_cast<const std::uint8_t*>(words)};
     decode_node(nr, r, slot.s, slot.rank);
