@@ -924,8 +924,7 @@ class Checker {
       Decoded& dc = level < kDecodedLevels ? *levels[level] : deep;
       Scratch& s = *scratch_[0];
       if (dc.id != f.id) {
-        c_.decode(prec, dc.w, s.decoded);
-        c_.hash_record(prec, dc.h);
+        c_.expand_record(prec, dc.w, s.decoded, dc.h, nullptr);
         dc.id = f.id;
       }
       const World& here = dc.w;

@@ -627,10 +627,9 @@ class Cluster {
     copy_words<kMaxHeaderWords>(d.header, prec, L.header_words);
     set_header_field(d.header, nmsg_at(), L.nmsg, nmsg);
     std::uint64_t header_hash;
-    static_assert(kMaxInFlight < 64);
-    if (a.kind == ActionKind::initiate || nmsg > kMaxInFlight) {
-      if (a.kind == ActionKind::initiate)
-        set_header_field(d.header, actor * L.attempts, L.attempts, parent.attempts_left[actor] - 1u);
+    static_assert(kMaxInFlight < 64);  // (nmsg <= sent_nmsg <= kMaxInFlight: a bit of the mask)
+    if (a.kind == ActionKind::initiate) {
+      set_header_field(d.header, actor * L.attempts, L.attempts, parent.attempts_left[actor] - 1u);
       header_hash = component_hash(d.header, L.header_words, kTagHeader);
     } else {  // the parent's header but for the message count: its hash per count, kept per state
       const std::uint64_t bit = std::uint64_t{1} << nmsg;
@@ -1117,8 +1116,8 @@ class Cluster {
     for (std::size_t k = 0; k < w.nmsg; ++k) decode_message(br, w.net[k]);
   }
 
-  /// decode() through a cache of decoded node and message records (the explorer decodes every state
-  /// it expands, and most of their records have been decoded before).
+  /// expand_record()'s cache of decoded header, node and message records (the explorer decodes every
+  /// state it expands, and most of their records have been decoded before).
   class DecodeCache {
    public:
     DecodeCache() : nodes_(kSlots), msgs_(kSlots) {}
@@ -1155,32 +1154,8 @@ class Cluster {
     std::vector<HeaderSlot> headers_ = std::vector<HeaderSlot>(kHeaderSlots);
     static constexpr std::size_t kHeaderSlots = 256;
   };
-  void decode(const std::uint8_t* in, World& w, DecodeCache& dc) const {
-    const Layout& L = lay_;
-    BitReader br{in};
-    decode_header(br, w);
-    for (RobotId r = 0; r < n_; ++r) {
-      std::uint64_t words[kMaxNodeWords];
-      copy_words<kMaxNodeWords>(words, in + 8 * br.word, L.node_words);
-      auto& slot = dc.nodes_[slot_of(words, L.node_words, r, DecodeCache::kLog2)];
-      if (slot.robot != r || !same_words(slot.words, words, L.node_words)) fill_node_slot(slot, words, r);
-      w.node[r] = slot.s;
-      w.timer_rank[r] = slot.rank;
-      br.word += L.node_words;
-    }
-    decode_durables(br, w);
-    for (std::size_t k = 0; k < w.nmsg; ++k) {
-      std::uint64_t words[kMaxMsgWords];
-      copy_words<kMaxMsgWords>(words, in + 8 * br.word, L.msg_words);
-      auto& slot = dc.msgs_[slot_of(words, L.msg_words, 0, DecodeCache::kLog2)];
-      if (!slot.used || !same_words(slot.words, words, L.msg_words)) fill_msg_slot(slot, words);
-      w.net[k] = slot.f;
-      br.word += L.msg_words;
-    }
-  }
-
-  /// decode(in, w, dc), hash_record(in, h) and, with `pv`, parent_values(w, *pv) in one pass: how the
-  /// explorer opens a state to expand it. Each component's hash is computed once and also picks its
+  /// decode(in, w), hash_record(in, h) and, with `pv`, parent_values(w, *pv) in one pass, through a
+  /// cache of decoded records: how the explorer opens a state to expand it. Each component's hash is computed once and also picks its
   /// slot in the decode cache, whose slots keep what parent_values() needs of a record.
   void expand_record(const std::uint8_t* in, World& w, DecodeCache& dc, RecordHashes& h, ParentValues* pv) const {
     const Layout& L = lay_;
@@ -1448,16 +1423,6 @@ class Cluster {
     for (std::size_t i = 0; i < n; ++i) diff |= a[i] ^ b[i];
     return diff == 0;
   }
-  // The hash of `n` words and a small salt, for the caches' slots: independent multiplies and one
-  // finaliser (a slot needs spread, not strength).
-  static std::uint64_t words_hash(const std::uint64_t* words, std::size_t n, std::uint64_t salt) {
-    std::uint64_t h = salt * 0xD6E8FEB86659FD93ull;
-    for (std::size_t i = 0; i < n; ++i) h += (words[i] ^ (words[i] >> 29)) * (0x9E3779B97F4A7C15ull + 2 * i);
-    return mix64(h);
-  }
-  static std::size_t slot_of(const std::uint64_t* words, std::size_t n, std::uint64_t salt, unsigned log2) {
-    return static_cast<std::size_t>(words_hash(words, n, salt) >> (64 - log2));
-  }
 
   static unsigned bits_for(std::uint64_t max_value) {
     return max_value == 0 ? 0u : static_cast<unsigned>(64 - __builtin_clzll(max_value));
@@ -1608,11 +1573,6 @@ class Cluster {
   // its multiply-and-fold mixer), keyed by the component's kind and slot: two words per multiply, where
   // SplitMix64's finaliser chained per word took three times the instructions.
   static constexpr std::uint64_t kTagHeader = 1, kTagNode = 0x10, kTagDurable = 0x20, kTagMessage = 0x100;
-  [[gnu::always_inline]] static std::uint64_t mix64(std::uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
   // The 128-bit product of a and b, its halves xor-ed.
   [[gnu::always_inline]] static std::uint64_t mum(std::uint64_t a, std::uint64_t b) {
 #ifdef __SIZEOF_INT128__
@@ -1981,8 +1941,7 @@ class Cluster {
 
   // The network half of prepare_delta: the acted-on message and the new ones (`fresh`, packed, in the
   // order they were sent; `fresh_links` and `fresh_hashes` their links and message_hash() if known),
-  // into `d` and the fingerprint `h`. False
-  // when a new message is another copy of one in flight.
+  // into `d` and the fingerprint `h`. False when a new message is another copy of one in flight.
   bool delta_messages(std::size_t parent_nmsg, const RecordHashes& ph, const Action& a,
                       const std::uint64_t (*fresh)[kMaxMsgWords], std::size_t nfresh, Delta& d, std::uint64_t& h,
                       std::uint64_t gone = 0, bool resends_merged = false,
