@@ -1050,8 +1050,9 @@ class Checker {
         arena->execute([&] { expanding.run([&] { build_all(ahead, nahead); }); });
       }
       for (std::size_t i = 0; i < ncur && !stopped; ++i) {
-        // Workers did not prefetch (see build): fetch the next batch's slots while this one is looked up.
-        if (parallel && i + 1 < ncur)
+        // The next batch's slots again, while this one is looked up: workers did not prefetch them (see
+        // build), and the rest of the round's work may have evicted what one thread prefetched.
+        if (i + 1 < ncur)
           for (const Successor& sc : now[i + 1].succs) visited.prefetch(sc.fp);
         flush(now[i]);
       }
