@@ -67,6 +67,28 @@ std::string html_page(const std::string& title, const std::string& body) {
          "</body></html>\n";
 }
 
+// An incomplete breadth-first run: what it did check, and how fast the space was still growing.
+std::string layer_summary(const SearchResult& res) {
+  const auto k = static_cast<std::size_t>(res.checked_depth);
+  std::string out = "  bounded check: every execution of up to " + std::to_string(k) + " steps; states per depth:";
+  const std::size_t n = res.layers.size();
+  for (std::size_t d = 0; d < n; ++d) {
+    if (n > 12 && d == 4) {
+      out += ", ...";
+      d = n - 7;
+      continue;
+    }
+    out += (d ? ", " : " ") + std::to_string(res.layers[d]) + (d > k ? " (so far)" : "");
+  }
+  if (k >= 1 && k < n && res.layers[k - 1] > 0) {
+    char ratio[400];
+    std::snprintf(ratio, sizeof ratio, "; depth %zu has %.1fx depth %zu's", k,
+                  static_cast<double>(res.layers[k]) / static_cast<double>(res.layers[k - 1]), k - 1);
+    out += ratio;
+  }
+  return out + "\n";
+}
+
 int run_replay_file(const std::string& path) {
   const json file = load_config_file(path);
   const ReplayOutcome r = run_replay(file);
@@ -101,7 +123,7 @@ int main(int argc, char** argv) {
   int resends = -1, retries = -1, repairs = 0;
   std::string proposals = "all";
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = search_defaults.seed, walks = search_defaults.walks;
-  std::uint32_t walk_length = search_defaults.walk_length;
+  std::uint32_t walk_length = search_defaults.walk_length, max_depth = 0;
   std::size_t workers = search_defaults.workers;
 
   app.add_option("--variant", variant, "hardened | paper-resend | paper-rollback")->capture_default_str();
@@ -123,6 +145,9 @@ int main(int argc, char** argv) {
                "safety-only reduction (hardened variant): deliver at once every message its receiver ignores forever; "
                "liveness is not checked");
   app.add_option("--max-states", max_states, "stop (incomplete) after this many states; 0 = no bound");
+  app.add_option("--max-depth", max_depth,
+                 "bfs: check the states up to this many steps from the initial one and expand no deeper (incomplete "
+                 "if deeper states exist: a bounded check of every execution of that length); 0 = no bound");
   app.add_option("--max-memory-mb", max_memory_mb,
                  "stop (incomplete) beyond this much search memory; 0 = no bound (default: half the machine's memory)");
   app.add_option("--json", json_out, "write the JSON report to FILE, or - for stdout");
@@ -270,6 +295,9 @@ int main(int argc, char** argv) {
     opt.liveness = !no_liveness;
     opt.check_determinism = determinism;
     opt.max_states = max_states;
+    opt.max_depth = max_depth;
+    if (max_depth && opt.search != SearchKind::bfs)
+      throw std::invalid_argument("--max-depth applies to --search bfs only (a depth-first search reaches a state first by any path)");
     if (!given("--max-memory-mb")) max_memory_mb = default_memory_bound_mb();
     opt.max_memory_bytes = max_memory_mb * 1024ull * 1024ull;
     opt.seed = seed;
@@ -317,6 +345,7 @@ int main(int argc, char** argv) {
                 res.complete ? "" : ("  [" + res.stop_reason + "]").c_str());
   human << line;
   if (res.depth_saturated) human << "  depth: some states lie deeper than " << res.depth << " (the frontier counts no further)\n";
+  if (!res.complete && res.checked_depth >= 0) human << layer_summary(res);
   if (res.blocked) human << "  " << res.blocked << " steps waited on a full link (channel capacity bound)\n";
   if (res.trace_rebuild_states)
     human << "  traces rebuilt by a second search over " << res.trace_rebuild_states << " states in " << res.trace_rebuild_seconds
@@ -330,6 +359,7 @@ int main(int argc, char** argv) {
   report["exact"] = opt.exact;
   report["collect_inert"] = spec.collect_inert;
   report["max_states"] = opt.max_states;
+  report["max_depth"] = opt.max_depth;
   report["max_memory_mb"] = opt.max_memory_bytes / (1024ull * 1024ull);
   report["verdict"] = to_string(res.verdict);
   report["complete"] = res.complete;
@@ -338,6 +368,10 @@ int main(int argc, char** argv) {
   report["blocked_steps"] = res.blocked;
   report["depth"] = res.depth;
   if (res.depth_saturated) report["depth_saturated"] = true;
+  if (res.checked_depth >= 0) {
+    report["checked_depth"] = res.checked_depth;
+    report["layers"] = res.layers;
+  }
   report["seconds"] = res.seconds;
   report["states_per_second"] = res.states_per_second;
   report["cpu_seconds"] = res.cpu_seconds;

@@ -150,6 +150,88 @@ TEST(ModelCore, StateBoundEndsIncompleteNeverHolds) {
   EXPECT_EQ(verdict_of(r, Property::S1), Verdict::incomplete);
 }
 
+// Breadth-first layers and the bounded check: a run cut short at depth d (by --max-depth, or by the
+// state bound in the middle of a layer) must have found every state within d steps, exactly the
+// states the complete run has there, and must never say "holds".
+TEST(ModelCore, IncompleteBreadthFirstRunsAreBoundedChecks) {
+  ClusterSpec s = small(Variant::hardened, 3);
+  s.bounds.drops = 1;
+  const auto full = check(s);
+  ASSERT_TRUE(full.complete);
+  std::uint64_t sum = 0;
+  for (std::uint64_t n : full.layers) sum += n;
+  EXPECT_EQ(sum, full.states);
+  EXPECT_EQ(full.layers.size(), full.depth + 1);
+  EXPECT_EQ(full.checked_depth, static_cast<std::int64_t>(full.depth));
+  for (std::size_t workers : {1, 2}) {
+    for (std::uint32_t bound : {1u, 6u, 11u}) {
+      SearchOptions opt;
+      opt.max_depth = bound;
+      opt.workers = workers;
+      const auto r = check(s, opt);
+      const std::string what = "max_depth " + std::to_string(bound) + " workers " + std::to_string(workers);
+      EXPECT_FALSE(r.complete) << what;
+      EXPECT_EQ(r.verdict, Verdict::incomplete) << what;
+      EXPECT_EQ(r.checked_depth, bound) << what;
+      ASSERT_EQ(r.layers.size(), bound + 1) << what;
+      std::uint64_t within = 0;
+      for (std::uint32_t d = 0; d <= bound; ++d) {
+        EXPECT_EQ(r.layers[d], full.layers[d]) << what << " depth " << d;
+        within += full.layers[d];
+      }
+      EXPECT_EQ(r.states, within) << what;
+      EXPECT_EQ(verdict_of(r, Property::S1), Verdict::incomplete) << what;
+      EXPECT_NE(r.find(Property::S1)->note.find("up to " + std::to_string(bound) + " steps"), std::string::npos) << what;
+    }
+    for (std::uint64_t cap : {500u, 7'000u, 40'000u}) {
+      SearchOptions opt;
+      opt.max_states = cap;
+      opt.workers = workers;
+      const auto r = check(s, opt);
+      ASSERT_FALSE(r.complete);
+      ASSERT_GE(r.checked_depth, 0);
+      const auto k = static_cast<std::size_t>(r.checked_depth);
+      ASSERT_LT(k, r.layers.size());
+      for (std::size_t d = 0; d <= k; ++d) EXPECT_EQ(r.layers[d], full.layers[d]) << "max_states " << cap << " depth " << d;
+      // ... and it claims no more: the next layer is not complete yet.
+      if (k + 1 < r.layers.size()) {
+        EXPECT_LT(r.layers[k + 1], full.layers[k + 1]) << "max_states " << cap;
+      }
+    }
+  }
+  SearchOptions deep;
+  deep.max_depth = static_cast<std::uint32_t>(full.depth + 1);  // deeper than the space: complete
+  const auto r = check(s, deep);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.verdict, full.verdict);
+  EXPECT_EQ(r.states, full.states);
+  // A depth-first search has no layers to speak of.
+  SearchOptions dfs;
+  dfs.search = SearchKind::dfs;
+  EXPECT_EQ(check(s, dfs).checked_depth, -1);
+}
+
+TEST(ModelCore, DepthBoundFindsViolationsWithinItOnly) {
+  // The paper's resend variant breaks S1 in five steps: a bound of five finds it (with the same
+  // shortest trace, also in compaction mode, whose second search runs under the same bound); four does
+  // not, and says "incomplete", not "holds".
+  const auto s = small(Variant::paper_resend, 3);
+  for (bool compact : {false, true}) {
+    SearchOptions opt;
+    opt.compact = compact;
+    opt.liveness = false;
+    opt.max_depth = 5;
+    const auto r = check(s, opt);
+    ASSERT_EQ(verdict_of(r, Property::S1), Verdict::violated);
+    EXPECT_EQ(r.find(Property::S1)->witness->steps.size(), 5u);
+    expect_replays<Node>(s, r, Property::S1);
+    opt.max_depth = 4;
+    const auto shallow = check(s, opt);
+    EXPECT_EQ(verdict_of(shallow, Property::S1), Verdict::incomplete);
+    EXPECT_EQ(shallow.verdict, Verdict::incomplete);
+  }
+}
+
 // ---- search modes agree ---------------------------------------------------------------------------------
 
 TEST(ModelModes, ExactDfsAndFingerprintsAgree) {

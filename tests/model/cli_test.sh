@@ -12,6 +12,11 @@ small=(--robots 3 --initiators 0 --attempts 1 --resends 1 --retries 0 --proposal
 expect 0 --variant hardened "${small[@]}" --json "$dir/hardened.json"
 expect 1 --variant paper-resend "${small[@]}" --json "$dir/paper.json" --trace-out "$dir/paper"
 expect 3 --variant hardened "${small[@]}" --max-states 100
+expect 3 --variant hardened "${small[@]}" --max-depth 4 --json "$dir/bounded.json"
+grep -q '"checked_depth": 4' "$dir/bounded.json" && grep -q '"layers"' "$dir/bounded.json" || { echo "FAIL: bounded check fields"; fail=1; }
+grep -q "every execution of up to 4 steps" "$dir/out.txt" || { echo "FAIL: bounded check not reported"; fail=1; }
+expect 2 --max-depth 4 --search dfs
+expect 2 --max-depth -1
 expect 2 --robots 99
 expect 2 --variant nonsense
 expect 2 --pinned 0=7

@@ -63,6 +63,10 @@ struct SearchOptions {
   bool liveness = true;            ///< check L1 and L2 (needs the graph: state ids and edges)
   bool check_determinism = false;  ///< re-execute every transition and compare
   std::uint64_t max_states = 0;    ///< 0 = unlimited; reaching it ends in "incomplete"
+  /// Breadth-first search only: states this many steps from the initial one are checked but not
+  /// expanded (0 = unlimited); a reached bound ends in "incomplete", with every execution of up to
+  /// this many steps checked (SearchResult::checked_depth).
+  std::uint32_t max_depth = 0;
   std::uint64_t max_memory_bytes = 0;  ///< 0 = unlimited; reaching it ends in "incomplete"
   std::uint64_t seed = 1;          ///< random walks
   std::uint64_t walks = 10'000;
@@ -120,6 +124,14 @@ struct SearchResult {
   std::uint64_t step_cache_misses = 0;  ///< ... that ran the node code to fill it
   std::vector<PropertyOutcome> properties;
   std::string stop_reason;
+  /// Breadth-first search: states found at each depth (layers[d]: the states d steps from the initial
+  /// one, at least, by a shortest path), so that an incomplete run shows how the space grows.
+  std::vector<std::uint64_t> layers;
+  /// Breadth-first search: every state at most this many steps from the initial one was found and
+  /// checked (S1, S2), and every state fewer steps away was expanded (S3 on its steps, deadlock): a
+  /// bounded check of every execution of up to checked_depth steps, also when the run is incomplete.
+  /// (Under --collect-inert or --symmetry, steps of the reduced graph.) -1: not a breadth-first run.
+  std::int64_t checked_depth = -1;
 
   const PropertyOutcome* find(Property p) const {
     for (const auto& o : properties)
@@ -758,6 +770,7 @@ class Checker {
     std::uint64_t states = 1;
     if (keep_parents_) parents_.push_back({0, 0});
     if (graph) busy_.push_back(liveness_mask(w0));
+    if (!lifo) res_.layers.assign(1, 1);
     // DFS: a stack of the states on the current path, each with its record and the index of the next
     // step to try. A state's successors are computed one at a time and the first new one is entered,
     // so memory is the path (its depth times a record), not every unexplored successor. A frame's
@@ -866,7 +879,11 @@ class Checker {
 
     // Looks a batch up, in order (so that "first" and "shortest" mean what they meant), then decides
     // whether to stop.
+    std::uint32_t flushed_depth = 0;  // of the last batch looked up
+    bool depth_bound_met = false;     // a state at --max-depth was found
     auto flush = [&](Batch& bt) {
+      flushed_depth = bt.depth;
+      if (res_.layers.size() < std::size_t{bt.depth} + 2) res_.layers.resize(std::size_t{bt.depth} + 2, 0);
       if (bt.depth > res_.depth) res_.depth = bt.depth;
       if (bt.depth >= Q::kMaxDepth) res_.depth_saturated = true;
       res_.blocked += bt.blocked;
@@ -890,11 +907,16 @@ class Checker {
         const auto [sid, inserted] = visited.insert(b, sc.len, sc.fp, static_cast<std::uint32_t>(states));
         if (inserted) {
           ++states;
+          ++res_.layers[bt.depth + 1];
           if (keep_parents_) parents_.push_back({bt.id, sc.index});
           if (graph) busy_.push_back(sc.busy);
-          std::uint8_t* slot = push_slot(sid, bt.depth + 1, sc.len);
-          if (sc.built || exact) std::memcpy(slot, b, sc.len);
-          else c_.assemble(prec, bt.deltas[i], slot);
+          if (opt_.max_depth && bt.depth + 1 >= opt_.max_depth) {
+            depth_bound_met = true;  // checked (below), never expanded: not queued
+          } else {
+            std::uint8_t* slot = push_slot(sid, bt.depth + 1, sc.len);
+            if (sc.built || exact) std::memcpy(slot, b, sc.len);
+            else c_.assemble(prec, bt.deltas[i], slot);
+          }
         }
         if (graph && sc.action.is_protocol_step()) edges_.push_back({bt.id, sid, sc.label, sc.index});
         check_successor(sc, bt.id, inserted);
@@ -1063,8 +1085,21 @@ class Checker {
       cur = 1 - cur;
       ncur = nahead;
     }
+    const bool depth_stop = depth_bound_met && !stopped;
+    if (depth_stop) {
+      res_.stop_reason = "depth bound reached";
+      stopped = true;
+    }
     res_.complete = !stopped;
     res_.states = states;
+    if (!lifo) {
+      // A stop after looking up a batch at depth d: every state at depth d or less had been queued
+      // before the first of depth d was taken, and every shallower one expanded.
+      res_.checked_depth = res_.complete ? static_cast<std::int64_t>(res_.depth)
+                           : depth_stop    ? static_cast<std::int64_t>(opt_.max_depth)
+                                           : static_cast<std::int64_t>(flushed_depth);
+      while (res_.layers.size() > 1 && res_.layers.back() == 0) res_.layers.pop_back();
+    }
     for (const auto& sp : scratch_) res_.step_cache_misses += sp->cache.misses;
     res_.visited_bytes = static_cast<double>(visited.memory_bytes());
     if (mode != detail::Visited::Mode::exact) {
@@ -1348,6 +1383,17 @@ class Checker {
     }
   }
 
+  // What an incomplete breadth-first run still shows for a safety property: the bounded check.
+  std::string bounded_note(Property p) const {
+    const std::int64_t k = res_.checked_depth;
+    if (k < 0) return {};
+    if (p == Property::deadlock)
+      return k == 0 ? std::string() : "no deadlock in the states within " + std::to_string(k - 1) + " steps";
+    if (p == Property::S1 || p == Property::S2 || p == Property::S3)
+      return "holds on every execution of up to " + std::to_string(k) + " steps";
+    return {};
+  }
+
   void finish(bool graph) {
     if (graph && res_.complete) {
       res_.edges = edges_.size();
@@ -1372,7 +1418,7 @@ class Checker {
           o.note = "witnessed";
         } else {
           o.verdict = res_.complete ? Verdict::violated : Verdict::incomplete;
-          o.note = "no reachable state commits a swap";
+          o.note = res_.complete ? "no reachable state commits a swap" : "no state found so far commits a swap";
         }
         continue;
       }
@@ -1382,11 +1428,15 @@ class Checker {
         if (symmetric) o.note = "under symmetry: some unpinned role (all are interchangeable) changes hands";
         if (!ok) {
           o.verdict = res_.complete ? Verdict::violated : Verdict::incomplete;
-          o.note = "some unpinned role never changes hands";
+          o.note = res_.complete ? "some unpinned role never changes hands"
+                                 : "some unpinned role has not changed hands in the states found so far";
         }
         continue;
       }
-      if (!res_.complete) o.verdict = Verdict::incomplete;
+      if (!res_.complete) {
+        o.verdict = Verdict::incomplete;
+        o.note = bounded_note(o.property);
+      }
     }
     bool any_violation = false, any_incomplete = false;
     for (const auto& o : res_.properties) {
