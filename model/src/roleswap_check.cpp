@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -122,6 +123,8 @@ int main(int argc, char** argv) {
   bool no_repair = false, stop_at_first = false, compact = false, collect_inert = false;
   int resends = -1, retries = -1, repairs = 0;
   std::string proposals = "all";
+  std::string spill_dir;
+  std::uint64_t frontier_memory_mb = 1024;
   std::uint64_t max_states = 0, max_memory_mb = 0, seed = search_defaults.seed, walks = search_defaults.walks;
   std::uint32_t walk_length = search_defaults.walk_length, max_depth = 0;
   std::size_t workers = search_defaults.workers;
@@ -150,6 +153,11 @@ int main(int argc, char** argv) {
                  "if deeper states exist: a bounded check of every execution of that length); 0 = no bound");
   app.add_option("--max-memory-mb", max_memory_mb,
                  "stop (incomplete) beyond this much search memory; 0 = no bound (default: half the machine's memory)");
+  app.add_option("--spill-dir", spill_dir,
+                 "bfs: keep the frontier beyond --frontier-memory-mb in an unlinked file in DIR (as TLC does; the "
+                 "frontier is most of a big search's memory)");
+  app.add_option("--frontier-memory-mb", frontier_memory_mb, "bfs with --spill-dir: frontier kept in memory (at least 8)")
+      ->capture_default_str();
   app.add_option("--json", json_out, "write the JSON report to FILE, or - for stdout");
   app.add_option("--trace-out", trace_out, "write traces to FILE (text), FILE.html (sequence charts), FILE.<property>.replay.json");
   app.add_option("--config", config_file, "team and bounds from a JSON or TOML (*.toml) file (fields as in the report's config); flags given too override it");
@@ -296,6 +304,18 @@ int main(int argc, char** argv) {
     opt.check_determinism = determinism;
     opt.max_states = max_states;
     opt.max_depth = max_depth;
+    if (!spill_dir.empty()) {
+      if (opt.search != SearchKind::bfs) throw std::invalid_argument("--spill-dir applies to --search bfs only");
+      std::error_code ec;
+      if (!std::filesystem::is_directory(spill_dir, ec))
+        throw std::invalid_argument("--spill-dir '" + spill_dir + "' is not a directory");
+      opt.spill_dir = spill_dir;
+    } else if (given("--frontier-memory-mb")) {
+      throw std::invalid_argument("--frontier-memory-mb needs --spill-dir");
+    }
+    if (frontier_memory_mb < 8 || frontier_memory_mb > (1u << 20))
+      throw std::invalid_argument("--frontier-memory-mb must be 8..1048576");
+    opt.frontier_memory_bytes = frontier_memory_mb << 20;
     if (max_depth && opt.search != SearchKind::bfs)
       throw std::invalid_argument("--max-depth applies to --search bfs only (a depth-first search reaches a state first by any path)");
     if (!given("--max-memory-mb")) max_memory_mb = default_memory_bound_mb();
@@ -320,7 +340,13 @@ int main(int argc, char** argv) {
 
   const Cluster<Node> cluster(spec);
   Checker<Node> checker(cluster, opt);
-  const SearchResult res = checker.run();
+  SearchResult res;
+  try {
+    res = checker.run();
+  } catch (const std::exception& e) {  // the spill file could not be created or read back, say
+    std::cerr << "roleswap-check: " << e.what() << "\n";
+    return kExitBadArgs;
+  }
 
   // ---- report ----
   const TeamConfig& t = spec.team;
@@ -346,6 +372,9 @@ int main(int argc, char** argv) {
   human << line;
   if (res.depth_saturated) human << "  depth: some states lie deeper than " << res.depth << " (the frontier counts no further)\n";
   if (!res.complete && res.checked_depth >= 0) human << layer_summary(res);
+  if (res.peak_spilled_bytes || !res.spill_error.empty())
+    human << "  frontier: at most " << res.peak_frontier / 1000000 << " MB in memory, " << res.peak_spilled_bytes / 1000000
+          << " MB in the spill file" << (res.spill_error.empty() ? std::string() : "; " + res.spill_error) << "\n";
   if (res.blocked) human << "  " << res.blocked << " steps waited on a full link (channel capacity bound)\n";
   if (res.trace_rebuild_states)
     human << "  traces rebuilt by a second search over " << res.trace_rebuild_states << " states in " << res.trace_rebuild_seconds
@@ -379,6 +408,12 @@ int main(int argc, char** argv) {
   report["compact"] = opt.compact;
   report["stop_at_first"] = opt.stop_at_first;
   report["peak_frontier_bytes"] = res.peak_frontier;
+  if (!opt.spill_dir.empty()) {
+    report["spill_dir"] = opt.spill_dir;
+    report["frontier_memory_mb"] = opt.frontier_memory_bytes >> 20;
+    report["peak_spilled_bytes"] = res.peak_spilled_bytes;
+    if (!res.spill_error.empty()) report["spill_error"] = res.spill_error;
+  }
   report["cached_steps"] = res.cached_steps;
   report["step_cache_misses"] = res.step_cache_misses;
   if (res.trace_rebuild_states) {

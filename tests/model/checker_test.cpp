@@ -232,6 +232,88 @@ TEST(ModelCore, DepthBoundFindsViolationsWithinItOnly) {
   }
 }
 
+// The frontier's spill file keeps FIFO order and every byte, however pushes and pops interleave
+// (breadth-first search pushes a layer while it pops the previous one, and catches up at the end).
+TEST(ModelFrontier, SpilledRecordsComeBackInOrder) {
+  detail::RecordQueue q(1 << 16);
+  ASSERT_EQ(q.spill_to(::testing::TempDir(), 3 << 16), "");
+  SplitMix64 rng(7);
+  std::deque<std::pair<std::uint32_t, std::uint32_t>> expected;  // (serial, total length)
+  std::uint32_t next = 0;
+  std::size_t most_in_memory = 0;
+  auto push = [&] {
+    const auto total = static_cast<std::uint32_t>(8 + rng.next() % 600);
+    std::uint8_t* p = q.push(total);
+    std::memcpy(p, &total, 4);
+    for (std::uint32_t i = 4; i < total; ++i) p[i] = static_cast<std::uint8_t>(next * 31 + i);
+    expected.push_back({next++, total});
+  };
+  auto pop = [&] {
+    const std::uint8_t* p = q.pop();
+    const auto [serial, total] = expected.front();
+    expected.pop_front();
+    std::uint32_t head;
+    std::memcpy(&head, p, 4);
+    ASSERT_EQ(head, total) << "record " << serial;
+    for (std::uint32_t i = 4; i < total; ++i) ASSERT_EQ(p[i], static_cast<std::uint8_t>(serial * 31 + i)) << serial;
+  };
+  for (int round = 0; round < 40; ++round) {
+    const std::uint64_t pushes = rng.next() % 3000, pops = rng.next() % 3000;
+    for (std::uint64_t i = 0; i < pushes; ++i) push();
+    for (std::uint64_t i = 0; i < pops && !expected.empty(); ++i) pop();
+    most_in_memory = std::max(most_in_memory, q.memory_bytes());
+    ASSERT_EQ(q.size(), expected.size());
+  }
+  while (!expected.empty()) pop();
+  EXPECT_TRUE(q.empty());
+  EXPECT_GT(q.peak_spilled_bytes(), std::size_t{1} << 20);  // it did spill, a lot
+  EXPECT_EQ(q.spilled_bytes(), 0u);
+  EXPECT_LE(most_in_memory, std::size_t{5} << 16);  // the budget, plus the chunk being filled and a spare
+  EXPECT_EQ(q.spill_error(), "");
+}
+
+TEST(ModelFrontier, SpillingChangesNothingButMemory) {
+  ClusterSpec s = small(Variant::hardened, 3);
+  s.bounds.dups = 1;
+  SearchOptions plain;
+  plain.liveness = false;
+  const auto a = check(s, plain);
+  for (std::size_t workers : {1, 2}) {
+    SearchOptions spill = plain;
+    spill.spill_dir = ::testing::TempDir();
+    spill.frontier_chunk_bytes = 1 << 16;
+    spill.frontier_memory_bytes = 1 << 18;
+    spill.workers = workers;
+    const auto b = check(s, spill);
+    EXPECT_GT(b.peak_spilled_bytes, std::size_t{4} << 20);
+    EXPECT_LE(b.peak_frontier, std::size_t{6} << 16);
+    EXPECT_EQ(a.states, b.states);
+    EXPECT_EQ(a.transitions, b.transitions);
+    EXPECT_EQ(a.layers, b.layers);
+    EXPECT_EQ(a.depth, b.depth);
+    EXPECT_EQ(a.verdict, b.verdict);
+    expect_same_outcomes(a, b, "spilled, workers " + std::to_string(workers));
+  }
+  // A violation's shortest trace, rebuilt in compaction mode, is the same with a spilled frontier.
+  ClusterSpec paper = small(Variant::paper_rollback, 3);
+  paper.bounds.drops = 1;
+  SearchOptions compact;
+  compact.compact = true;
+  const auto c = check(paper, compact);
+  ASSERT_EQ(verdict_of(c, Property::S1), Verdict::violated);
+  compact.spill_dir = ::testing::TempDir();
+  compact.frontier_chunk_bytes = 1 << 12;
+  compact.frontier_memory_bytes = 1 << 13;
+  const auto d = check(paper, compact);
+  EXPECT_GT(d.peak_spilled_bytes, 0u);
+  EXPECT_EQ(c.states, d.states);
+  expect_same_outcomes(c, d, "paper-rollback, compaction, spilled");
+  // A directory that cannot take the file is an error, not a crash or a silent in-memory run.
+  SearchOptions nowhere = plain;
+  nowhere.spill_dir = "/nonexistent/roleswap";
+  EXPECT_THROW(check(s, nowhere), std::runtime_error);
+}
+
 // ---- search modes agree ---------------------------------------------------------------------------------
 
 TEST(ModelModes, ExactDfsAndFingerprintsAgree) {

@@ -16,6 +16,14 @@ expect 3 --variant hardened "${small[@]}" --max-depth 4 --json "$dir/bounded.jso
 grep -q '"checked_depth": 4' "$dir/bounded.json" && grep -q '"layers"' "$dir/bounded.json" || { echo "FAIL: bounded check fields"; fail=1; }
 grep -q "every execution of up to 4 steps" "$dir/out.txt" || { echo "FAIL: bounded check not reported"; fail=1; }
 expect 2 --max-depth 4 --search dfs
+mkdir -p "$dir/spill"
+expect 0 --variant hardened "${small[@]}" --spill-dir "$dir/spill" --frontier-memory-mb 8 --json "$dir/spilled.json"
+grep -q '"peak_spilled_bytes"' "$dir/spilled.json" || { echo "FAIL: spill report fields"; fail=1; }
+[ -z "$(ls -A "$dir/spill")" ] || { echo "FAIL: the spill file outlived the run"; fail=1; }
+expect 2 --spill-dir "$dir/does-not-exist"
+expect 2 --frontier-memory-mb 64
+expect 2 --spill-dir "$dir/spill" --frontier-memory-mb 1
+expect 2 --spill-dir "$dir/spill" --search dfs
 expect 2 --max-depth -1
 expect 2 --robots 99
 expect 2 --variant nonsense

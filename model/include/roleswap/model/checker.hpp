@@ -6,7 +6,9 @@
 
 #include <absl/container/flat_hash_map.h>
 #include <absl/container/flat_hash_set.h>
+#include <fcntl.h>
 #include <sys/mman.h>
+#include <unistd.h>
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -16,17 +18,20 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <deque>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -68,6 +73,11 @@ struct SearchOptions {
   /// this many steps checked (SearchResult::checked_depth).
   std::uint32_t max_depth = 0;
   std::uint64_t max_memory_bytes = 0;  ///< 0 = unlimited; reaching it ends in "incomplete"
+  /// Breadth-first search: a directory for the frontier beyond `frontier_memory_bytes` (empty: the
+  /// frontier stays in memory). The spilled part does not count against max_memory_bytes.
+  std::string spill_dir;
+  std::uint64_t frontier_memory_bytes = std::uint64_t{1} << 30;
+  std::size_t frontier_chunk_bytes = std::size_t{4} << 20;  ///< the frontier's unit (smaller in tests of spilling)
   std::uint64_t seed = 1;          ///< random walks
   std::uint64_t walks = 10'000;
   std::uint32_t walk_length = 400;
@@ -116,7 +126,9 @@ struct SearchResult {
   double visited_bytes = 0;       ///< memory of the visited set
   double bytes_per_state = 0;     ///< visited set bytes / states
   double trace_bytes_per_state = 0;  ///< parent log bytes / states (0 in compaction mode)
-  std::uint64_t peak_frontier = 0;
+  std::uint64_t peak_frontier = 0;         ///< frontier bytes in memory, at most
+  std::uint64_t peak_spilled_bytes = 0;    ///< frontier bytes in the spill file, at most
+  std::string spill_error;                 ///< why spilling stopped, if it did
   std::uint64_t peak_memory_bytes = 0;  ///< process peak RSS
   double collision_probability = 0;  ///< chance that a fingerprint collision hid a state (0 in exact mode)
   std::uint64_t edges = 0;
@@ -308,17 +320,37 @@ class Visited {
 };
 
 /// The breadth-first frontier: a FIFO of variable-length records in 4 MB chunks, each freed as soon as
-/// it has been read (so a level's memory goes as the next one grows).
+/// it has been read (so a level's memory goes as the next one grows). With spill_to(), chunks beyond a
+/// memory budget go to a file in order and come back when the reader reaches them, as TLC keeps its
+/// queue on disk: a big search's frontier is ten times its visited set (about 150 bytes per state
+/// against 13). The order is front_ (being read), then the file's chunks, then back_ (being written).
 class RecordQueue {
  public:
+  /// `chunk_bytes`: at least a record's longest (kLengthMask); 4 MB by default, smaller in tests.
+  explicit RecordQueue(std::size_t chunk_bytes = kDefaultChunk) : chunk_(std::max<std::size_t>(chunk_bytes, kLengthMask + 1)) {}
+  RecordQueue(const RecordQueue&) = delete;
+  RecordQueue& operator=(const RecordQueue&) = delete;
+  ~RecordQueue() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  /// Spill beyond `memory_bytes` (at least two chunks) to an unlinked temporary file in `dir`.
+  /// Returns an error text, empty on success.
+  std::string spill_to(const std::string& dir, std::size_t memory_bytes) {
+    std::string path = dir + "/roleswap-frontier-XXXXXX";
+    fd_ = ::mkstemp(path.data());
+    if (fd_ < 0) return "cannot create a spill file in '" + dir + "': " + std::strerror(errno);
+    ::unlink(path.c_str());  // gone with the process, however it ends
+    max_chunks_ = std::max<std::size_t>(2, memory_bytes / chunk_);
+    return {};
+  }
   std::uint8_t* push(std::size_t len) {
-    if (chunks_.empty() || chunks_.back().used + len > kChunk) {
-      // A chunk already read is reused: a fresh one costs a page fault per 4 KB on first touch.
-      if (spare_) chunks_.push_back({std::move(spare_), 0});
-      else chunks_.push_back({std::unique_ptr<std::uint8_t[]>(new std::uint8_t[kChunk]), 0});
-      bytes_ += kChunk;
+    if (back_.empty() || back_.back().used + len > chunk_) {
+      if (fd_ >= 0 && error_.empty() && !back_.empty() && front_.size() + back_.size() >= max_chunks_)
+        spill_oldest_written();
+      back_.push_back({fresh_chunk(), 0});
+      bytes_ += chunk_;
     }
-    Chunk& c = chunks_.back();
+    Chunk& c = back_.back();
     std::uint8_t* p = c.data.get() + c.used;
     c.used += len;
     ++count_;
@@ -329,24 +361,37 @@ class RecordQueue {
   /// The next record; it stays valid until the next pop().
   /// Records begin with a u32 whose low 12 bits are their total length.
   const std::uint8_t* pop() {
-    if (read_ >= chunks_.front().used) {
-      // Keep the chunk being read alive until the next pop.
-      spare_ = std::move(chunks_.front().data);
-      chunks_.pop_front();
-      bytes_ -= kChunk;
+    if (front_.empty() || read_ >= front_.front().used) {
+      if (!front_.empty()) {
+        // Keep the chunk being read alive until the next pop.
+        spare_ = std::move(front_.front().data);
+        front_.pop_front();
+        bytes_ -= chunk_;
+      }
       read_ = 0;
+      if (!disk_.empty()) {
+        read_back_oldest_spilled();
+      } else {
+        front_.push_back(std::move(back_.front()));
+        back_.pop_front();
+      }
     }
-    const std::uint8_t* p = chunks_.front().data.get() + read_;
+    const std::uint8_t* p = front_.front().data.get() + read_;
     std::uint32_t head;
     std::memcpy(&head, p, 4);
     read_ += head & kLengthMask;
     --count_;
     return p;
   }
-  std::size_t memory_bytes() const { return bytes_ + (spare_ ? kChunk : 0); }
+  /// In memory (the search's memory bound counts this).
+  std::size_t memory_bytes() const { return bytes_ + (spare_ ? chunk_ : 0); }
+  std::size_t spilled_bytes() const { return spilled_; }
+  std::size_t peak_spilled_bytes() const { return peak_spilled_; }
+  /// Why spilling stopped (a failed write: the queue then stays in memory), or empty.
+  const std::string& spill_error() const { return error_; }
 
  private:
-  static constexpr std::size_t kChunk = 4u << 20;
+  static constexpr std::size_t kDefaultChunk = 4u << 20;
  public:
   static constexpr std::uint32_t kLengthBits = 12, kLengthMask = (1u << kLengthBits) - 1;
   /// The depth a frontier record can carry (20 bits); deeper states are reported at this depth.
@@ -357,11 +402,70 @@ class RecordQueue {
     std::unique_ptr<std::uint8_t[]> data;
     std::size_t used;
   };
-  std::deque<Chunk> chunks_;
+  struct Spilled {
+    off_t at;
+    std::size_t used;
+  };
+  std::unique_ptr<std::uint8_t[]> fresh_chunk() {
+    // A chunk already read is reused: a fresh one costs a page fault per 4 KB on first touch.
+    if (spare_) return std::move(spare_);
+    return std::unique_ptr<std::uint8_t[]>(new std::uint8_t[chunk_]);
+  }
+  void spill_oldest_written() {
+    Chunk& c = back_.front();  // complete: only back_.back() is still written, and it is full
+    std::size_t done = 0;
+    while (done < c.used) {
+      const ssize_t n = ::pwrite(fd_, c.data.get() + done, c.used - done, write_at_ + static_cast<off_t>(done));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {  // (the disk is full, say): no more spilling; what is on disk stays readable
+        error_ = std::string("writing the frontier spill file failed (") + std::strerror(n < 0 ? errno : ENOSPC) +
+                 "); the rest of the frontier stays in memory";
+        return;
+      }
+      done += static_cast<std::size_t>(n);
+    }
+    disk_.push_back({write_at_, c.used});
+    write_at_ += static_cast<off_t>(c.used);
+    spilled_ += c.used;
+    peak_spilled_ = std::max(peak_spilled_, spilled_);
+    spare_ = std::move(c.data);
+    back_.pop_front();
+    bytes_ -= chunk_;
+  }
+  void read_back_oldest_spilled() {
+    const Spilled d = disk_.front();
+    disk_.pop_front();
+    Chunk c{fresh_chunk(), d.used};
+    std::size_t done = 0;
+    while (done < d.used) {
+      const ssize_t n = ::pread(fd_, c.data.get() + done, d.used - done, d.at + static_cast<off_t>(done));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw std::runtime_error(std::string("roleswap::model: reading the frontier spill file failed: ") +
+                                           std::strerror(n < 0 ? errno : EIO));
+      done += static_cast<std::size_t>(n);
+    }
+    spilled_ -= d.used;
+    if (disk_.empty()) {
+      // Caught up: start the file over (frees its blocks).
+      if (::ftruncate(fd_, 0) == 0) write_at_ = 0;
+    } else {
+      (void)::fallocate(fd_, FALLOC_FL_PUNCH_HOLE | FALLOC_FL_KEEP_SIZE, d.at, static_cast<off_t>(d.used));
+    }
+    front_.push_back(std::move(c));
+    bytes_ += chunk_;
+  }
+  std::deque<Chunk> front_, back_;
+  std::deque<Spilled> disk_;
   std::unique_ptr<std::uint8_t[]> spare_;  ///< one chunk kept for reuse
   std::size_t read_ = 0;
   std::size_t count_ = 0;
   std::size_t bytes_ = 0;
+  std::size_t chunk_;
+  int fd_ = -1;
+  std::size_t max_chunks_ = 0;
+  off_t write_at_ = 0;
+  std::size_t spilled_ = 0, peak_spilled_ = 0;
+  std::string error_;
 };
 
 struct [[gnu::packed]] Parent {
@@ -750,7 +854,11 @@ class Checker {
     using Q = detail::RecordQueue;
     constexpr std::size_t kHead = 8;
     if (c_.max_encoded_size() + kHead > Q::kLengthMask) throw std::logic_error("roleswap::model: a state record is too long for the frontier");
-    detail::RecordQueue queue;
+    detail::RecordQueue queue(opt_.frontier_chunk_bytes);
+    if (!lifo && !opt_.spill_dir.empty()) {
+      const std::string err = queue.spill_to(opt_.spill_dir, opt_.frontier_memory_bytes);
+      if (!err.empty()) throw std::runtime_error("roleswap::model: " + err);
+    }
     // Makes room for a record of `len` bytes and returns where to write it.
     auto push_slot = [&](std::uint32_t id, std::uint32_t depth, std::size_t len) {
       const auto total = static_cast<std::uint32_t>(kHead + len);
@@ -1092,6 +1200,8 @@ class Checker {
     }
     res_.complete = !stopped;
     res_.states = states;
+    if (queue.peak_spilled_bytes() > res_.peak_spilled_bytes) res_.peak_spilled_bytes = queue.peak_spilled_bytes();
+    if (!queue.spill_error().empty()) res_.spill_error = queue.spill_error();
     if (!lifo) {
       // A stop after looking up a batch at depth d: every state at depth d or less had been queued
       // before the first of depth d was taken, and every shallower one expanded.
