@@ -959,9 +959,12 @@ class Checker {
       if (opt_.progress && now - last_progress >= std::chrono::seconds(1)) {
         last_progress = now;
         const double el = std::chrono::duration<double>(now - start_).count();
-        std::fprintf(stderr, "states %llu  rate %.0f/s  frontier %zu states (%.1f MB)  depth %u  elapsed %.0fs\n",
+        char disk[48] = "";
+        if (queue.spilled_bytes())
+          std::snprintf(disk, sizeof disk, " + %.1f MB on disk", static_cast<double>(queue.spilled_bytes()) / 1e6);
+        std::fprintf(stderr, "states %llu  rate %.0f/s  frontier %zu states (%.1f MB%s)  depth %u  elapsed %.0fs\n",
                      static_cast<unsigned long long>(states), static_cast<double>(states) / el, fstates,
-                     static_cast<double>(fbytes) / 1e6, depth, el);
+                     static_cast<double>(fbytes) / 1e6, disk, depth, el);
       }
       if (opt_.max_memory_bytes && visited.memory_bytes() + fbytes + search_memory_bytes(graph) > opt_.max_memory_bytes) {
         res_.stop_reason = "memory bound reached";
