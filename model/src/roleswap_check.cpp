@@ -82,10 +82,9 @@ std::string layer_summary(const SearchResult& res) {
     out += (d ? ", " : " ") + std::to_string(res.layers[d]) + (d > k ? " (so far)" : "");
   }
   if (k >= 1 && k < n && res.layers[k - 1] > 0) {
-    char ratio[400];
-    std::snprintf(ratio, sizeof ratio, "; depth %zu has %.1fx depth %zu's", k,
-                  static_cast<double>(res.layers[k]) / static_cast<double>(res.layers[k - 1]), k - 1);
-    out += ratio;
+    char ratio[32];
+    std::snprintf(ratio, sizeof ratio, "%.1f", static_cast<double>(res.layers[k]) / static_cast<double>(res.layers[k - 1]));
+    out += "; depth " + std::to_string(k) + " has " + ratio + "x depth " + std::to_string(k - 1) + "'s";
   }
   return out + "\n";
 }

@@ -363,7 +363,7 @@ class RecordQueue {
   const std::uint8_t* pop() {
     if (front_.empty() || read_ >= front_.front().used) {
       if (!front_.empty()) {
-        // Keep the chunk being read alive until the next pop.
+        // The chunk just read out (the last record returned lives in it) becomes the spare.
         spare_ = std::move(front_.front().data);
         front_.pop_front();
         bytes_ -= chunk_;
@@ -1203,8 +1203,8 @@ class Checker {
     }
     res_.complete = !stopped;
     res_.states = states;
-    if (queue.peak_spilled_bytes() > res_.peak_spilled_bytes) res_.peak_spilled_bytes = queue.peak_spilled_bytes();
-    if (!queue.spill_error().empty()) res_.spill_error = queue.spill_error();
+    res_.peak_spilled_bytes = queue.peak_spilled_bytes();
+    res_.spill_error = queue.spill_error();
     if (!lifo) {
       // A stop after looking up a batch at depth d: every state at depth d or less had been queued
       // before the first of depth d was taken, and every shallower one expanded.

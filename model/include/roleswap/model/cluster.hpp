@@ -1155,8 +1155,9 @@ class Cluster {
     static constexpr std::size_t kHeaderSlots = 256;
   };
   /// decode(in, w), hash_record(in, h) and, with `pv`, parent_values(w, *pv) in one pass, through a
-  /// cache of decoded records: how the explorer opens a state to expand it. Each component's hash is computed once and also picks its
-  /// slot in the decode cache, whose slots keep what parent_values() needs of a record.
+  /// cache of decoded records: how the explorer opens a state to expand it. Each component's hash is
+  /// computed once and also picks its slot in the decode cache, whose slots keep what parent_values()
+  /// needs of a record.
   void expand_record(const std::uint8_t* in, World& w, DecodeCache& dc, RecordHashes& h, ParentValues* pv) const {
     const Layout& L = lay_;
     constexpr unsigned kShift = 64 - DecodeCache::kLog2;
